@@ -1,0 +1,137 @@
+/*
+ * pp_model.c — scene → points → cells → bonds → sizes (see model.h).
+ */
+#include "periporo/model.h"
+
+#include <stdlib.h>
+#include <time.h>
+
+#include "periporo/csr.h"
+#include "periporo/error.h"
+
+double pp_wtime(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+void pp_model_destroy(pp_model **pm) {
+  if (!pm || !*pm) return;
+  pp_model *m = *pm;
+  pp_points_destroy(&m->points);
+  pp_cells_destroy(&m->cells);
+  pp_bonds_destroy(&m->bonds);
+  free(m->ndof_mech);
+  free(m->ndof_flow);
+  free(m);
+  *pm = NULL;
+}
+
+/* Unknowns per point: mechanics d minus prescribed components; flow 1 on free porous points. */
+static int count_dofs(pp_model *m) {
+  const pp_scene *s = m->scene;
+  const pp_points *p = m->points;
+  if (s->physics.mechanics) {
+    PP_CALL(pp_alloc((size_t)p->cap, 1, (void **)&m->ndof_mech, "mechanics DOF map"));
+    for (pp_idx i = 0; i < p->n; ++i) {
+      int fixed = 0;
+      for (int d = 0; d < s->dim; ++d) {
+        int pres = 0;
+        for (int r = 0; r < s->nregions; ++r) {
+          const pp_region_def *g = &s->regions[r];
+          if ((p->regions[i] >> r & 1u) && (g->has & (PP_BC_DISPLACEMENT | PP_BC_VELOCITY)) &&
+              g->comp[d])
+            pres = 1;
+        }
+        fixed += pres;
+      }
+      m->ndof_mech[i] = (uint8_t)(s->dim - fixed);
+      m->sizes.dofs_mechanics += s->dim - fixed;
+    }
+  }
+  if (s->physics.flow) {
+    PP_CALL(pp_alloc((size_t)p->cap, 1, (void **)&m->ndof_flow, "flow DOF map"));
+    for (pp_idx i = 0; i < p->n; ++i) {
+      int free_p = (p->flags[i] & PP_PT_POROUS) != 0;
+      for (int r = 0; r < s->nregions; ++r)
+        if ((p->regions[i] >> r & 1u) && (s->regions[r].has & PP_BC_PRESSURE)) free_p = 0;
+      m->ndof_flow[i] = (uint8_t)free_p;
+      m->sizes.dofs_flow += free_p;
+    }
+  }
+  return 0;
+}
+
+/* The flow graph joins porous points only: drop bonds to non-porous partners by giving
+ * them no unknowns (ndof_flow = 0), which the predictor already skips. */
+static int predict(pp_model *m) {
+  const pp_bonds *b = m->bonds;
+  int64_t nnz = 0;
+  if (m->ndof_mech) {
+    PP_CALL(pp_csr_predict_upper(b->n, b->ptr, b->j, m->ndof_mech, 2, &nnz));
+    m->sizes.nnz_mechanics = nnz;
+  }
+  if (m->ndof_flow) {
+    PP_CALL(pp_csr_predict_upper(b->n, b->ptr, b->j, m->ndof_flow, 1, &nnz));
+    m->sizes.nnz_flow = nnz;
+  }
+  /* matrices: value + column per entry, one offset per row; vectors: ~8 per unknown */
+  const int64_t per_nz = (int64_t)(sizeof(double) + sizeof(pp_idx));
+  int64_t mem = (int64_t)pp_points_bytes(m->points) + (int64_t)pp_bonds_bytes(b);
+  mem += m->sizes.nnz_mechanics * per_nz + (m->sizes.dofs_mechanics + 1) * 8;
+  mem += m->sizes.nnz_flow * per_nz + (m->sizes.dofs_flow + 1) * 8;
+  mem += 8 * (int64_t)sizeof(double) * (m->sizes.dofs_mechanics + m->sizes.dofs_flow);
+  m->sizes.memory_bytes = mem;
+  return 0;
+}
+
+int pp_model_build(const pp_scene *s, int want_sizes, pp_model **out) {
+  int rc = 0;
+  pp_crack cracks[PP_MAX_ITEMS];
+  *out = NULL;
+  pp_model *m = calloc(1, sizeof *m);
+  PP_CHECK(m != NULL, PP_ERR_NOMEM, "out of memory for the model");
+  m->scene = s;
+
+  double t0 = pp_wtime();
+  PP_TRY(rc, pp_points_from_scene(s, &m->points));
+  double t1 = pp_wtime();
+  const double horizon = s->disc.horizon_ratio * s->disc.spacing;
+  const double radius = pp_bonds_radius(horizon, s->disc.spacing, s->disc.partial_volume);
+  PP_TRY(rc, pp_cells_renumber(m->points, radius, &m->cells));
+  double t2 = pp_wtime();
+  for (int c = 0; c < s->ncracks; ++c) {
+    cracks[c].dim = s->dim;
+    for (int d = 0; d < 3; ++d) {
+      cracks[c].a[d] = s->cracks[c].a[d];
+      cracks[c].b[d] = s->cracks[c].b[d];
+      cracks[c].c[d] = s->cracks[c].c[d];
+    }
+  }
+  PP_TRY(rc, pp_bonds_build(m->points, m->cells, horizon, s->disc.partial_volume, cracks,
+                            s->ncracks, &m->bonds));
+  double t3 = pp_wtime();
+  if (s->ncracks > 0 && m->bonds->ncut == 0) {
+    rc = pp_scene_error_at(s->cracks[0].src,
+                           "pre-crack '%s' cuts no bond; make it longer than the spacing or move "
+                           "it into the body",
+                           s->cracks[0].name);
+    goto fail;
+  }
+  PP_TRY(rc, count_dofs(m));
+  m->sizes.points = m->points->n;
+  m->sizes.bonds = m->bonds->nbonds;
+  m->sizes.bonds_cut = m->bonds->ncut;
+  m->sizes.bytes_per_bond = pp_bonds_bytes_per_bond(m->bonds);
+  if (want_sizes) PP_TRY(rc, predict(m));
+  double t4 = pp_wtime();
+  m->sizes.time_points_s = t1 - t0;
+  m->sizes.time_cells_s = t2 - t1;
+  m->sizes.time_bonds_s = t3 - t2;
+  m->sizes.time_predict_s = t4 - t3;
+  *out = m;
+  return 0;
+fail:
+  pp_model_destroy(&m);
+  return rc;
+}
