@@ -1,0 +1,356 @@
+/*
+ * src/cli/main.c — the `periporo` command (the only place that exits).
+ *
+ *   periporo run [SCENE.yaml] [-o DIR] [--set key.path=value]... [--threads N] [--quiet]
+ *                [--max-steps N]
+ *   periporo check SCENE.yaml [--set ...] [--json] [--threads N]
+ *   periporo keys              # the scene-file reference (Markdown)
+ *   periporo --version | --help
+ *
+ * `run` with no scene runs the default scene (inputs/oblique_crack_2d.yaml, looked up in
+ * ./inputs, then in the source tree the program was built from).  Exit status: 0 success,
+ * 2 bad command line or bad scene, 1 any other failure; the reason is one line on stderr.
+ * Nothing is written to the output folder until the scene and the model are valid.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "periporo/error.h"
+#include "periporo/model.h"
+#include "periporo/output.h"
+#include "periporo/scene.h"
+#include "periporo/stepper.h"
+#include "pp_config.h"
+
+#define DEFAULT_SCENE "oblique_crack_2d.yaml"
+#define MAX_SETS 256
+
+typedef struct {
+  const char *cmd;
+  const char *scene;
+  const char *outdir;
+  const char *sets[MAX_SETS];
+  int nsets;
+  int threads;
+  int quiet, json;
+  int max_steps;
+} options;
+
+static void usage(FILE *f) {
+  fprintf(f,
+          "usage:\n"
+          "  periporo run [SCENE.yaml] [-o DIR] [--set key.path=value]... [--threads N] [--quiet]\n"
+          "               [--max-steps N]\n"
+          "  periporo check SCENE.yaml [--set key.path=value]... [--json] [--threads N]\n"
+          "  periporo keys       print the scene-file reference\n"
+          "  periporo --version\n"
+          "run with no scene runs the default scene (" DEFAULT_SCENE ").\n");
+}
+
+/* One-line failure and the exit status for its kind. */
+static int fail(int rc) {
+  /* input errors already read FILE:LINE:COL: problem; remedy */
+  if (rc == PP_ERR_INPUT) fprintf(stderr, "%s\n", pp_error_message());
+  else fprintf(stderr, "periporo: %s: %s\n", pp_error_name(rc), pp_error_message());
+  const char *tr = getenv("PERIPORO_TRACE");
+  if ((tr && tr[0] == '1') || rc == PP_ERR_INTERNAL) fprintf(stderr, "%s", pp_error_traceback());
+  return rc == PP_ERR_INPUT ? 2 : 1;
+}
+
+static int bad_usage(const char *fmt, const char *arg) {
+  fprintf(stderr, "periporo: ");
+  fprintf(stderr, fmt, arg);
+  fprintf(stderr, "; see 'periporo --help'\n");
+  return 2;
+}
+
+static int parse_args(int argc, char **argv, options *o, int *status) {
+  memset(o, 0, sizeof *o);
+  *status = -1;
+  if (argc < 2) {
+    usage(stderr);
+    *status = 2;
+    return 1;
+  }
+  const char *a1 = argv[1];
+  if (!strcmp(a1, "--version") || !strcmp(a1, "-V")) {
+    printf("periporo %s\n", PP_VERSION);
+    *status = 0;
+    return 1;
+  }
+  if (!strcmp(a1, "--help") || !strcmp(a1, "-h")) {
+    usage(stdout);
+    *status = 0;
+    return 1;
+  }
+  if (strcmp(a1, "run") && strcmp(a1, "check") && strcmp(a1, "keys")) {
+    *status = bad_usage("unknown command '%s' (commands: run, check, keys)", a1);
+    return 1;
+  }
+  o->cmd = a1;
+  for (int k = 2; k < argc; ++k) {
+    const char *a = argv[k];
+    const char *val = k + 1 < argc ? argv[k + 1] : NULL;
+    if (!strcmp(a, "--set") || !strcmp(a, "-s")) {
+      if (!val) return *status = bad_usage("%s needs key.path=value", a), 1;
+      if (o->nsets == MAX_SETS) return *status = bad_usage("more than 256 %s overrides", a), 1;
+      o->sets[o->nsets++] = val;
+      ++k;
+    } else if (!strncmp(a, "--set=", 6)) {
+      if (o->nsets == MAX_SETS) return *status = bad_usage("more than 256 %s overrides", "--set"), 1;
+      o->sets[o->nsets++] = a + 6;
+    } else if (!strcmp(a, "-o") || !strcmp(a, "--output")) {
+      if (!val) return *status = bad_usage("%s needs a folder", a), 1;
+      o->outdir = val;
+      ++k;
+    } else if (!strcmp(a, "--threads")) {
+      char *end = NULL;
+      long t = val ? strtol(val, &end, 10) : 0;
+      if (!val || *end || t < 1 || t > 4096)
+        return *status = bad_usage("--threads needs a whole number >= 1, not '%s'", val ? val : ""), 1;
+      o->threads = (int)t;
+      ++k;
+    } else if (!strcmp(a, "--max-steps")) {
+      char *end = NULL;
+      long t = val ? strtol(val, &end, 10) : 0;
+      if (!val || *end || t < 1)
+        return *status = bad_usage("--max-steps needs a whole number >= 1, not '%s'", val ? val : ""), 1;
+      o->max_steps = (int)t;
+      ++k;
+    } else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) {
+      o->quiet = 1;
+    } else if (!strcmp(a, "--json")) {
+      o->json = 1;
+    } else if (a[0] == '-' && a[1]) {
+      return *status = bad_usage("unknown option '%s'", a), 1;
+    } else if (!o->scene) {
+      o->scene = a;
+    } else {
+      return *status = bad_usage("more than one scene given ('%s')", a), 1;
+    }
+  }
+  if (!strcmp(o->cmd, "check") && !o->scene)
+    return *status = bad_usage("%s needs a scene file", "check"), 1;
+  if (o->json && strcmp(o->cmd, "check"))
+    return *status = bad_usage("%s is an option of 'check'", "--json"), 1;
+  return 0;
+}
+
+/* The default scene: ./inputs first, then the source tree's inputs/. */
+static const char *default_scene(char *buf, size_t len) {
+  snprintf(buf, len, "inputs/%s", DEFAULT_SCENE);
+  if (access(buf, R_OK) == 0) return buf;
+  snprintf(buf, len, "%s/%s", PP_INPUTS_DIR, DEFAULT_SCENE);
+  return buf;
+}
+
+static int threads_in_use(void) {
+#ifdef _OPENMP
+  return omp_get_max_threads();
+#else
+  return 1;
+#endif
+}
+
+static void print_sizes_text(const pp_scene *s, const pp_model_sizes *z) {
+  printf("scene            %s (%s, %dD)\n", s->name, s->path, s->dim);
+  printf("points           %lld\n", (long long)z->points);
+  printf("bonds            %lld directed (%lld cut by pre-cracks), %.1f bytes each\n",
+         (long long)z->bonds, (long long)z->bonds_cut, z->bytes_per_bond);
+  printf("bonds per point  %.2f\n", z->points ? (double)z->bonds / (double)z->points : 0.0);
+  printf("dofs             mechanics %lld, flow %lld\n", (long long)z->dofs_mechanics,
+         (long long)z->dofs_flow);
+  printf("nonzeros         mechanics %lld, flow %lld (upper triangles)\n",
+         (long long)z->nnz_mechanics, (long long)z->nnz_flow);
+  printf("memory           %.1f MB (without Cholesky factors)\n", (double)z->memory_bytes / 1e6);
+  printf("model built in   %.3f s (points %.3f, cells %.3f, bonds %.3f, prediction %.3f) on %d "
+         "threads\n",
+         z->time_points_s + z->time_cells_s + z->time_bonds_s + z->time_predict_s,
+         z->time_points_s, z->time_cells_s, z->time_bonds_s, z->time_predict_s, threads_in_use());
+}
+
+static void sizes_json(pp_json *j, const pp_model_sizes *z) {
+  pp_json_key(j, "points");
+  pp_json_int(j, z->points);
+  pp_json_key(j, "bonds");
+  pp_json_int(j, z->bonds);
+  pp_json_key(j, "bonds_cut");
+  pp_json_int(j, z->bonds_cut);
+  pp_json_key(j, "bytes_per_bond");
+  pp_json_num(j, z->bytes_per_bond);
+  pp_json_key(j, "dofs_mechanics");
+  pp_json_int(j, z->dofs_mechanics);
+  pp_json_key(j, "dofs_flow");
+  pp_json_int(j, z->dofs_flow);
+  pp_json_key(j, "nnz_mechanics");
+  pp_json_int(j, z->nnz_mechanics);
+  pp_json_key(j, "nnz_flow");
+  pp_json_int(j, z->nnz_flow);
+  pp_json_key(j, "memory_bytes");
+  pp_json_int(j, z->memory_bytes);
+}
+
+static int cmd_check(const options *o) {
+  pp_scene *s = NULL;
+  pp_model *m = NULL;
+  int rc = pp_scene_load(o->scene, o->sets, o->nsets, &s);
+  if (rc == 0) rc = pp_model_build(s, 1, &m);
+  if (rc < 0) {
+    pp_scene_destroy(&s);
+    return fail(rc);
+  }
+  if (o->json) {
+    pp_json j;
+    pp_json_begin(&j);
+    pp_json_key(&j, "scene");
+    pp_json_str(&j, s->name);
+    pp_json_key(&j, "dimension");
+    pp_json_int(&j, s->dim);
+    sizes_json(&j, &m->sizes);
+    pp_json_key(&j, "threads");
+    pp_json_int(&j, threads_in_use());
+    const char *text = pp_json_end(&j);
+    if (text) fputs(text, stdout);
+    pp_json_free(&j);
+  } else {
+    print_sizes_text(s, &m->sizes);
+  }
+  pp_model_destroy(&m);
+  pp_scene_destroy(&s);
+  return 0;
+}
+
+/* The run summary: sizes, timings, threads, version, and the whole resolved scene. */
+static char *summary_text(const pp_scene *s, const pp_model *m, const pp_run_result *r,
+                          double wall_total) {
+  pp_json j;
+  pp_json_begin(&j);
+  pp_json_key(&j, "version");
+  pp_json_str(&j, PP_VERSION);
+  pp_json_key(&j, "threads");
+  pp_json_int(&j, threads_in_use());
+  sizes_json(&j, &m->sizes);
+  pp_json_key(&j, "t_end");
+  pp_json_num(&j, r->t_end);
+  struct {
+    const char *k;
+    int64_t v;
+  } counts[] = {{"steps", r->steps},
+                {"step_cuts", r->cuts},
+                {"newton_iterations", r->newton_iterations},
+                {"resolves", r->resolves},
+                {"bonds_broken", r->bonds_broken},
+                {"held_points", r->held_points},
+                {"snapbacks", r->snapbacks},
+                {"assemblies", r->assemblies},
+                {"factorisations", r->factorisations},
+                {"pcg_solves", r->pcg_solves},
+                {"pcg_iterations", r->pcg_iterations},
+                {"nnz_matrix", r->nnz_matrix},
+                {"nnz_factor", r->nnz_factor},
+                {"outputs", r->outputs}};
+  for (size_t k = 0; k < sizeof counts / sizeof counts[0]; ++k) {
+    pp_json_key(&j, counts[k].k);
+    pp_json_int(&j, counts[k].v);
+  }
+  pp_json_key(&j, "damage_max");
+  pp_json_num(&j, r->damage_max);
+  pp_json_key(&j, "wall_s");
+  pp_json_object(&j);
+  pp_json_key(&j, "points");
+  pp_json_num(&j, m->sizes.time_points_s);
+  pp_json_key(&j, "neighbours");
+  pp_json_num(&j, m->sizes.time_cells_s + m->sizes.time_bonds_s);
+  pp_json_key(&j, "prediction");
+  pp_json_num(&j, m->sizes.time_predict_s);
+  pp_json_key(&j, "assembly");
+  pp_json_num(&j, r->wall_assembly);
+  pp_json_key(&j, "factorisation");
+  pp_json_num(&j, r->wall_factorise);
+  pp_json_key(&j, "solve");
+  pp_json_num(&j, r->wall_solve);
+  pp_json_key(&j, "kernels");
+  pp_json_num(&j, r->wall_residual);
+  pp_json_key(&j, "output");
+  pp_json_num(&j, r->wall_output);
+  pp_json_key(&j, "total");
+  pp_json_num(&j, wall_total);
+  pp_json_close(&j, '}');
+  char *scene_json = pp_scene_to_json(s);
+  pp_json_key(&j, "scene");
+  pp_json_raw(&j, scene_json ? scene_json : "null");
+  free(scene_json);
+  const char *text = pp_json_end(&j);
+  char *copy = text ? strdup(text) : NULL;
+  pp_json_free(&j);
+  return copy;
+}
+
+static int cmd_run(const options *o) {
+  char buf[1200], dir[1100];
+  const char *scene = o->scene ? o->scene : default_scene(buf, sizeof buf);
+  double t0 = pp_wtime();
+  pp_scene *s = NULL;
+  pp_model *m = NULL;
+  char *summary = NULL;
+  pp_run_result res;
+  memset(&res, 0, sizeof res);
+  int rc = pp_scene_load(scene, o->sets, o->nsets, &s);
+  if (rc < 0) return fail(rc);
+  if (!o->quiet) fprintf(stderr, "periporo: scene %s (%dD), building the model\n", s->name, s->dim);
+  PP_TRY(rc, pp_model_build(s, 1, &m));
+  if (!o->quiet)
+    fprintf(stderr, "periporo: %lld points, %lld bonds, %lld + %lld unknowns; built in %.2f s on %d threads\n",
+            (long long)m->sizes.points, (long long)m->sizes.bonds, (long long)m->sizes.dofs_mechanics,
+            (long long)m->sizes.dofs_flow,
+            m->sizes.time_points_s + m->sizes.time_cells_s + m->sizes.time_bonds_s,
+            threads_in_use());
+  snprintf(dir, sizeof dir, "%s", o->outdir ? o->outdir : s->output.directory);
+  /* the scene and model are valid: only now touch the output folder */
+  PP_TRY(rc, pp_output_mkdir(dir));
+  pp_run_opts ro = {o->quiet, o->max_steps};
+  int run_rc = pp_run(s, m, dir, &ro, &res);
+  char reason[2048] = "";
+  if (run_rc < 0) snprintf(reason, sizeof reason, "%s", pp_error_message());
+  /* the summary is written whether or not the run completed */
+  summary = summary_text(s, m, &res, pp_wtime() - t0);
+  if (!summary) PP_FAIL(rc, PP_ERR_NOMEM, "out of memory writing the summary");
+  snprintf(buf, sizeof buf, "%s/summary.json", dir);
+  PP_TRY(rc, pp_output_text(buf, summary));
+  if (run_rc < 0) {
+    rc = pp_error_set(run_rc, __FILE__, __LINE__, __func__, "%s (results so far are in %s/)", reason, dir);
+    goto fail;
+  }
+  if (!o->quiet)
+    fprintf(stderr, "periporo: %lld steps to t = %.6g s, %lld bonds broken, %.1f s wall\n",
+            (long long)res.steps, res.t_end, (long long)res.bonds_broken, res.wall_total);
+  printf("results in %s/ (fields.pvd opens in ParaView; history.csv; summary.json)\n", dir);
+fail:
+  free(summary);
+  pp_model_destroy(&m);
+  pp_scene_destroy(&s);
+  return rc < 0 ? fail(rc) : 0;
+}
+
+int main(int argc, char **argv) {
+  options o;
+  int status;
+  if (parse_args(argc, argv, &o, &status)) return status;
+#ifdef _OPENMP
+  if (o.threads > 0) omp_set_num_threads(o.threads);
+#endif
+  if (!strcmp(o.cmd, "keys")) {
+    fputs(pp_scene_reference_markdown(), stdout);
+    return 0;
+  }
+  if (!strcmp(o.cmd, "check")) return cmd_check(&o);
+  return cmd_run(&o);
+}

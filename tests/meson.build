@@ -1,0 +1,27 @@
+# One program per test (tNNN-<module>-<topic>.c), numbered by module:
+# 1xx input (units, scene), 2xx geometry (points, cells, bonds), 3xx numerics (csr),
+# 9xx the command line end to end.  Suite `quick` runs in seconds; `long` in minutes.
+quick_tests = [
+  't101-units',
+  't102-scene-errors',
+  't103-scene-set',
+  't201-points-lattice',
+  't202-bonds-brute',
+  't203-bonds-lattice',
+  't204-bonds-precrack',
+  't301-csr-predict',
+  't302-cholesky',
+  't401-solid-lps',
+]
+
+foreach t : quick_tests
+  exe = executable(t, t + '.c', dependencies: periporo_dep)
+  test(t, exe, suite: 'quick', workdir: meson.current_source_dir(), timeout: 300)
+endforeach
+
+# End to end through the executable.
+foreach t : ['t901-cli']
+  exe = executable(t, t + '.c', dependencies: periporo_dep)
+  test(t, exe, args: [periporo_exe], suite: 'quick', workdir: meson.current_source_dir(),
+       timeout: 300)
+endforeach
