@@ -1,0 +1,104 @@
+/*
+ * periporo/newton.h — Newton's method for a point-based nonlinear system on CHOLMOD.
+ *
+ * The problem is given by callbacks only (this module knows no physics): the residual
+ * F(u) (point-major, n × dim, F = 0 at equilibrium) and the rows of the tangent K = −∂F/∂u
+ * as dense point blocks over a point-level pattern (row i lists points k, ascending).
+ *
+ * Unknowns.  Each point component is free, prescribed (its value is set by the caller
+ * before a solve; `prescribed` mask) or held (a free component frozen at its current value
+ * because its point cannot be restrained: an isolated point or a fragment without any
+ * support).  The DOF-level matrix keeps every non-prescribed component, held ones as
+ * identity rows, so holding a point never changes the pattern or its analysis.
+ *
+ * Matrix.  The upper triangle of K over the free DOFs (point-major numbering), assembled
+ * row-owned in parallel: row i of the point pattern is turned into dense blocks by the
+ * callback, then copied into the DOF rows of point i.  The pattern and its CHOLMOD analysis
+ * are built once; the values are refreshed when the caller says the tangent changed
+ * (pp_newton_invalidate).  After a change the old factor first serves as a CG
+ * preconditioner (`reuse`): when CG converges within `pcg_maxit` iterations no new
+ * factorisation is done; otherwise the matrix is factorised again.
+ *
+ * Convergence: ‖F_free‖₂ ≤ rtol · max(‖F_free at the first iteration‖₂, fscale) + atol.
+ *
+ * Thread-safety: one solver per problem; OpenMP inside assembly and callbacks.
+ */
+#ifndef PERIPORO_NEWTON_H
+#define PERIPORO_NEWTON_H
+
+#include <stdint.h>
+
+#include "periporo/cholesky.h"
+#include "periporo/csr.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct {
+  void *ctx;
+  int dim;
+  pp_idx n;
+  const pp_csr *pattern; /**< point-level pattern of K (rows ascending, diagonal present) */
+  /** F(u): point forces, n × dim, equilibrium at F = 0. */
+  void (*residual)(void *ctx, const double *u, double *F);
+  /** Called once before a round of tangent_row calls (may be NULL). */
+  void (*prepare)(void *ctx);
+  /** Dense blocks of K = −∂F/∂u for the columns k ≥ i of pattern row i (see pp_solid). */
+  void (*tangent_row)(void *ctx, pp_idx i, int32_t *pos, double *blocks);
+} pp_newton_problem;
+
+typedef struct {
+  double rtol;    /**< relative residual tolerance (default 1e-8) */
+  double atol;    /**< absolute residual tolerance, N (default 0) */
+  int maxit;      /**< Newton iterations per solve (default 20) */
+  int reuse;      /**< try CG with the stale factor before refactorising (default 1) */
+  int pcg_maxit;  /**< CG iterations before giving up on the stale factor (default 40) */
+} pp_newton_opts;
+
+typedef struct {
+  int iterations;     /**< Newton iterations of the last solve */
+  double residual;    /**< final ‖F_free‖₂ of the last solve */
+  int64_t worst_dof;  /**< DOF of the largest residual entry of the last solve */
+  int64_t total_iterations, assemblies, factorisations, pcg_solves, pcg_iterations, direct_solves;
+  double t_assembly, t_factorise, t_solve, t_residual;
+} pp_newton_stats;
+
+typedef struct pp_newton pp_newton; /**< opaque */
+
+/**
+ * @param[in] prob        the problem (copied; ctx and pattern must outlive the solver)
+ * @param[in] prescribed  n × dim bytes: 1 where the component is prescribed
+ */
+int pp_newton_create(const pp_newton_problem *prob, const uint8_t *prescribed,
+                     const pp_newton_opts *opts, pp_newton **out);
+void pp_newton_destroy(pp_newton **nw);
+
+/** The tangent changed (bonds broke, held set changed, coefficients changed). */
+void pp_newton_invalidate(pp_newton *nw);
+
+/** Hold (1) or release (0) every free component of point i; invalidates the tangent. */
+void pp_newton_hold(pp_newton *nw, pp_idx i, int hold);
+int pp_newton_is_held(const pp_newton *nw, pp_idx i);
+
+/**
+ * Solve F(u) = 0 for the free components of u (in/out, n × dim); prescribed and held
+ * components are left as given.  `fscale` (N) is a force scale for the relative test.
+ * @return 0 converged; PP_ERR_NUMERIC (no convergence, NaN; message names the DOF's point
+ *         and component); PP_ERR_NOT_SPD (message names the point)
+ */
+int pp_newton_solve(pp_newton *nw, double *u, double fscale);
+
+/** F at the last residual evaluation (n × dim), valid after a solve. */
+const double *pp_newton_last_residual(const pp_newton *nw);
+
+pp_newton_stats pp_newton_get_stats(const pp_newton *nw);
+pp_chol_stats pp_newton_chol_stats(const pp_newton *nw);
+
+/** Number of free (non-prescribed) DOFs, held ones included. */
+int64_t pp_newton_ndof(const pp_newton *nw);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

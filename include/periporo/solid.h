@@ -1,0 +1,128 @@
+/*
+ * periporo/solid.h — the linear peridynamic solid (ordinary state-based, LPS): dilatation,
+ * force state, its tangent, bond breakage and damage (MODEL.md "Skeleton", "Bond breakage").
+ *
+ * Equations (small deformation, ξ = x_j − x_i, x = |ξ|, η = u_j − u_i, e = ξ·η / x,
+ * β the partial-volume factor of the bond, ω ∈ {0, 1} its intact flag):
+ *   m_i   = Σ_j ω β V_j x²                      (reference family, kept fixed)
+ *   θ_i   = (d / m_i) Σ_j ω β V_j ξ·η
+ *   t_ij  = ω [ (d κ θ_i / m_i) x + (α / m_i)(e − θ_i x / d) + (d q_i / m_i) x ]
+ *   f_i   = Σ_j ω β V_j (t_ij + t_ji) ξ / x
+ *         = Σ_j ω β V_j [ (s_i + s_j) ξ + (b_i + b_j) (ξ·η / x²) ξ ]
+ * with b_i = α / m_i, s_i = a_i θ_i + c_i, a_i = (d κ − α / d) / m_i, c_i = d q_i / m_i.
+ * 3D: κ = K, α = 15 μ; 2D plane strain: κ = K + μ/3, α = 8 μ.
+ * q_i is the isotropic stress of the bond's constant part, tension positive: p'_0 − S_r,i p_i
+ * (the initial effective stress and the capillary term; 0 when both cancel).
+ *
+ * Forces.  The kernels return the force density f_i (N/m³).  The mechanics residual is the
+ * point force F_i = V_i (f_i + b_i) (N); its tangent K = −∂F/∂u is symmetric.
+ *
+ * Breakage.  Stretch s = ξ·η / x²; with the `total` measure the criterion reads
+ * s − s_h ≥ s_cr, s_h = −(q_i + q_j) / (2 d κ) (MODEL.md); `kinematic` uses s.  Breaking is
+ * irreversible and symmetric (both directions of a pair at once).
+ *
+ * Storage per bond: one state byte (bit 0 broken, bit 1 unbreakable), allocated only when
+ * the scene enables fracture; without it every bond is intact and unbreakable.
+ *
+ * Determinism: every kernel is owner-computes over points (writes only point i), gathers in
+ * CSR order, so results are bitwise identical at any thread count.  Each kernel has a serial
+ * `_ref` twin written the obvious way (per-bond t_ij and t_ji), the oracle of the tests.
+ *
+ * Thread-safety: a pp_solid is used by one caller at a time; kernels use OpenMP inside.
+ */
+#ifndef PERIPORO_SOLID_H
+#define PERIPORO_SOLID_H
+
+#include <stdint.h>
+
+#include "periporo/bonds.h"
+#include "periporo/csr.h"
+#include "periporo/points.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+enum { PP_BOND_BROKEN = 1u, PP_BOND_UNBREAKABLE = 2u };
+
+typedef struct {
+  int dim;
+  pp_idx n;
+  const pp_points *p; /**< not owned */
+  const pp_bonds *b;  /**< not owned */
+  double kappa, alpha; /**< κ, α (Pa) */
+  double *m;     /**< weighted volume m_i, m⁵ (2D: m⁴) */
+  double *a;     /**< (d κ − α/d) / m_i */
+  double *bcoef; /**< α / m_i */
+  double *c;     /**< d q_i / m_i (zero if no constant stress) */
+  double *q;     /**< q_i, Pa */
+  double *theta; /**< dilatation of the last pp_solid_force call */
+  double *s;     /**< a_i θ_i + c_i of the last call */
+  double *dsdt;  /**< ∂s_i/∂θ_i used by the tangent (= a_i unless a coupling adds to it) */
+  double *G;     /**< G_i = Σ_j ω β V_j ξ_ij (n × dim), refreshed by pp_solid_prepare_tangent */
+  uint8_t *state; /**< per-bond PP_BOND_* bits, or NULL (no fracture) */
+  double inv_x2[PP_MAX_CLASS]; /**< 1/x² per length class (lattice clouds) */
+  int64_t nbroken; /**< directed bonds broken so far (pre-cracks excluded) */
+} pp_solid;
+
+/**
+ * Create the solid of a cloud and its bonds.
+ * @param[in] K, mu      bulk and shear modulus (Pa)
+ * @param[in] fracture   allocate breakage state
+ * @return 0, PP_ERR_INPUT if a point has an empty family (isolated point), PP_ERR_NOMEM
+ */
+int pp_solid_create(const pp_points *p, const pp_bonds *b, double K, double mu, int fracture,
+                    pp_solid **out);
+void pp_solid_destroy(pp_solid **s);
+
+/** Set q_i (Pa) for every point (NULL: all zero) and refresh c_i. */
+void pp_solid_set_q(pp_solid *s, const double *q);
+
+/** θ and the force density f (n × dim, point-major f[i*dim + d]) of displacements u (same layout). */
+void pp_solid_force(pp_solid *s, const double *u, double *f);
+/** Serial oracle of pp_solid_force: t_ij and t_ji bond by bond. */
+void pp_solid_force_ref(const pp_solid *s, const double *u, double *f, double *theta);
+
+/**
+ * The point-level pattern of the tangent: row i lists every point within two bond steps
+ * (i included), ascending.  Built from all formed bonds (broken bonds keep their slots).
+ */
+int pp_solid_pattern(const pp_solid *s, pp_csr *pattern);
+
+/** Refresh G (after bonds break, before filling tangent rows). */
+void pp_solid_prepare_tangent(pp_solid *s);
+
+/**
+ * Tangent K = −∂F/∂u as dense 3×3 (2×2) point blocks for row i: blocks[k·dim² + a·dim + b] is
+ * ∂(−F_i,a)/∂u_k,b for the k-th entry of row i of `pattern`.  `pos` is a caller-owned
+ * scratch of n ints, all −1 on entry and on return.
+ * Only columns k ≥ i are filled when `upper` is set (the others are left zero).
+ */
+void pp_solid_tangent_row(const pp_solid *s, const pp_csr *pattern, pp_idx i, int upper,
+                          int32_t *pos, double *blocks);
+
+/**
+ * Stretch of bond k (owned by i, partner j), the measure the criterion compares.
+ * @param[in] total  use s − s_h (needs q), else the kinematic stretch
+ */
+double pp_solid_stretch(const pp_solid *s, const double *u, pp_idx i, int64_t k, int total);
+
+/**
+ * Break every breakable intact bond whose stretch reaches s_cr (both directions).
+ * @return the number of directed bonds broken now (≥ 0)
+ */
+int64_t pp_solid_break(pp_solid *s, const double *u, double s_cr, int total);
+
+/** Mark bonds with an end within `dist` (m) of a point of `mask` as unbreakable. */
+void pp_solid_protect(pp_solid *s, const uint8_t *mask, double dist);
+
+/** Damage ζ_i = 1 − Σ_intact β V_j / Σ_all β V_j (pre-crack bonds count as broken). */
+void pp_solid_damage(const pp_solid *s, double *zeta);
+
+/** Intact-bond count of point i. */
+int64_t pp_solid_intact(const pp_solid *s, pp_idx i);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,62 @@
+/*
+ * periporo/stepper.h — the time loop of a run: load steps, the mechanics Newton solve,
+ * bond breakage with re-solves, step cutting, histories and field output.
+ *
+ * Per step n → n+1 (MODEL.md "Bond breakage and damage"):
+ *   1. prescribed components at t_{n+1} (displacement: its value; velocity: v t_{n+1});
+ *   2. Newton with the bond set frozen (quasi-static, or implicit Newmark with average
+ *      acceleration when the scene sets physics.dynamics);
+ *   3. break every bond over its limit, hold points and fragments left without support,
+ *      re-solve at the same load; repeat until no bond breaks;
+ *   4. accept: one row of history.csv (appended and flushed), fields at output times.
+ * A step whose Newton solve fails, or whose re-solves exceed `max_resolves`, is undone
+ * (displacements and the bonds it broke restored) and retried at half the step, up to
+ * `max_cuts` times; at the smallest step a cascade is followed to its end and reported as a
+ * snap-back.  A step that still fails stops the run with the step, time and point named;
+ * everything already written stays valid.
+ *
+ * Without flow the pore water is frozen at its initial state: each porous point keeps
+ * q_i = p'_0 + S_r(s_0) s_0 (zero when p'_0 takes its default −S_r(s_0) s_0).
+ *
+ * Thread-safety: one run per process.
+ */
+#ifndef PERIPORO_STEPPER_H
+#define PERIPORO_STEPPER_H
+
+#include <stdint.h>
+
+#include "periporo/model.h"
+#include "periporo/scene.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct {
+  int quiet;          /**< no progress on stderr */
+  int max_steps;      /**< stop after this many accepted steps (0: no limit; tests) */
+} pp_run_opts;
+
+typedef struct {
+  int64_t steps, cuts, newton_iterations, resolves, bonds_broken, held_points, snapbacks;
+  int64_t assemblies, factorisations, pcg_solves, pcg_iterations;
+  int64_t nnz_matrix, nnz_factor;
+  double t_end;       /**< simulated time reached, s */
+  double damage_max;
+  double wall_total, wall_assembly, wall_factorise, wall_solve, wall_residual, wall_output;
+  int outputs;        /**< field files written */
+} pp_run_result;
+
+/**
+ * Run a scene's time loop, writing into `dir` (which exists): history.csv, fields_NNNNN.vtu,
+ * fields.pvd.  The caller writes summary.json from the result.
+ * @return 0; PP_ERR_NUMERIC / PP_ERR_NOT_SPD when a step cannot be completed (message names
+ *         step, time and point); PP_ERR_IO; PP_ERR_INPUT for scene errors found here
+ */
+int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_opts *opts,
+           pp_run_result *res);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

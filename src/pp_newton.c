@@ -1,0 +1,335 @@
+/*
+ * pp_newton.c — Newton iterations over a callback-defined point system (see newton.h).
+ *
+ * Phases of a solve: residual → convergence test → (assemble if the tangent changed) →
+ * linear solve (direct with a current factor; CG preconditioned by a stale factor; new
+ * factorisation when CG does not converge quickly) → update of the free components.
+ *
+ * DOF numbering is point-major over the non-prescribed components, so the DOF rows of
+ * point i are consecutive and the upper triangle of a row (i, a) holds the columns (k, b)
+ * with k > i, or k = i and b ≥ a, in ascending order — exactly the order in which rows are
+ * filled from the point blocks.
+ */
+#include "periporo/newton.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "periporo/error.h"
+
+struct pp_newton {
+  pp_newton_problem prob;
+  pp_newton_opts opts;
+  int dim;
+  pp_idx n;
+  int64_t ndof;
+  int32_t *dof;      /* n × dim: DOF index, or −1 when prescribed */
+  int64_t *dof_pt;   /* DOF → point × dim + component */
+  uint8_t *held;     /* per point */
+  pp_csr K;          /* DOF-level upper triangle */
+  int64_t maxrow;    /* longest point-pattern row */
+  pp_chol *chol;
+  int tangent_valid; /* K's values match the current tangent */
+  int have_factor;   /* a factor exists (maybe of older values) */
+  int factor_current;/* the factor is of K's current values */
+  double dscale;     /* diagonal given to held rows */
+  double *F, *r, *du;
+  pp_newton_stats st;
+};
+
+static double now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+void pp_newton_destroy(pp_newton **pn) {
+  if (!pn || !*pn) return;
+  pp_newton *nw = *pn;
+  free(nw->dof);
+  free(nw->dof_pt);
+  free(nw->held);
+  pp_csr_free(&nw->K);
+  pp_chol_destroy(&nw->chol);
+  free(nw->F);
+  free(nw->r);
+  free(nw->du);
+  free(nw);
+  *pn = NULL;
+}
+
+/* Does DOF (k, b) belong to the upper part of row (i, a)? */
+static inline int upper_of(pp_idx i, int a, pp_idx k, int b) { return k > i || (k == i && b >= a); }
+
+/* DOF-level pattern: count per point, scan, fill (columns ascending by construction). */
+static int build_pattern(pp_newton *nw) {
+  const pp_csr *P = nw->prob.pattern;
+  const int dim = nw->dim;
+  const pp_idx n = nw->n;
+  int rc = 0;
+  pp_csr *K = &nw->K;
+  PP_CHECK(nw->ndof <= INT32_MAX, PP_ERR_OVERFLOW, "%lld unknowns exceed the 32-bit DOF index",
+           (long long)nw->ndof);
+  K->nrows = K->ncols = (pp_idx)nw->ndof;
+  PP_TRY(rc, pp_alloc((size_t)nw->ndof + 1, sizeof(int64_t), (void **)&K->ptr, "matrix offsets"));
+  int64_t maxrow = 0;
+#pragma omp parallel for default(none) shared(nw, P, K, n, dim) reduction(max : maxrow) \
+    schedule(static)
+  for (pp_idx i = 0; i < n; ++i) {
+    maxrow = P->ptr[i + 1] - P->ptr[i] > maxrow ? P->ptr[i + 1] - P->ptr[i] : maxrow;
+    for (int a = 0; a < dim; ++a) {
+      int32_t r = nw->dof[(size_t)i * dim + a];
+      if (r < 0) continue;
+      int64_t c = 0;
+      for (int64_t e = P->ptr[i]; e < P->ptr[i + 1]; ++e) {
+        pp_idx k = P->col[e];
+        if (k < i) continue;
+        for (int b = 0; b < dim; ++b) c += nw->dof[(size_t)k * dim + b] >= 0 && upper_of(i, a, k, b);
+      }
+      K->ptr[r + 1] = c;
+    }
+  }
+  nw->maxrow = maxrow;
+  for (int64_t r = 0; r < nw->ndof; ++r) K->ptr[r + 1] += K->ptr[r];
+  K->nnz = K->ptr[nw->ndof];
+  PP_CHECK(K->nnz <= INT32_MAX, PP_ERR_OVERFLOW,
+           "the tangent has %lld nonzeros, more than the 32-bit solver takes; increase the spacing",
+           (long long)K->nnz);
+  PP_TRY(rc, pp_alloc((size_t)K->nnz, sizeof(pp_idx), (void **)&K->col, "matrix columns"));
+  PP_TRY(rc, pp_alloc((size_t)K->nnz, sizeof(double), (void **)&K->val, "matrix values"));
+#pragma omp parallel for default(none) shared(nw, P, K, n, dim) schedule(static)
+  for (pp_idx i = 0; i < n; ++i)
+    for (int a = 0; a < dim; ++a) {
+      int32_t r = nw->dof[(size_t)i * dim + a];
+      if (r < 0) continue;
+      int64_t at = K->ptr[r];
+      for (int64_t e = P->ptr[i]; e < P->ptr[i + 1]; ++e) {
+        pp_idx k = P->col[e];
+        if (k < i) continue;
+        for (int b = 0; b < dim; ++b) {
+          int32_t c = nw->dof[(size_t)k * dim + b];
+          if (c >= 0 && upper_of(i, a, k, b)) K->col[at++] = c;
+        }
+      }
+    }
+  return 0;
+fail:
+  return rc;
+}
+
+int pp_newton_create(const pp_newton_problem *prob, const uint8_t *prescribed,
+                     const pp_newton_opts *opts, pp_newton **out) {
+  int rc = 0;
+  *out = NULL;
+  pp_newton *nw = calloc(1, sizeof *nw);
+  PP_CHECK(nw != NULL, PP_ERR_NOMEM, "out of memory for the Newton solver");
+  nw->prob = *prob;
+  nw->opts = (pp_newton_opts){1e-8, 0.0, 20, 1, 40};
+  if (opts) nw->opts = *opts;
+  nw->dim = prob->dim;
+  nw->n = prob->n;
+  nw->dscale = 1.0;
+  const size_t nd = (size_t)prob->n * (size_t)prob->dim;
+  PP_TRY(rc, pp_alloc(nd + 1, sizeof(int32_t), (void **)&nw->dof, "DOF map"));
+  PP_TRY(rc, pp_alloc((size_t)prob->n + 1, 1, (void **)&nw->held, "held points"));
+  int64_t c = 0;
+  for (size_t k = 0; k < nd; ++k) nw->dof[k] = prescribed && prescribed[k] ? -1 : (int32_t)c++;
+  nw->ndof = c;
+  PP_TRY(rc, pp_alloc((size_t)c + 1, sizeof(int64_t), (void **)&nw->dof_pt, "DOF map"));
+  for (size_t k = 0; k < nd; ++k)
+    if (nw->dof[k] >= 0) nw->dof_pt[nw->dof[k]] = (int64_t)k;
+  PP_TRY(rc, pp_alloc(nd + 1, sizeof(double), (void **)&nw->F, "residual"));
+  PP_TRY(rc, pp_alloc((size_t)c + 1, sizeof(double), (void **)&nw->r, "residual"));
+  PP_TRY(rc, pp_alloc((size_t)c + 1, sizeof(double), (void **)&nw->du, "update"));
+  if (c > 0) {
+    PP_TRY(rc, build_pattern(nw));
+    PP_TRY(rc, pp_chol_create(&nw->chol));
+    PP_TRY(rc, pp_chol_analyse(nw->chol, &nw->K));
+  }
+  *out = nw;
+  return 0;
+fail:
+  pp_newton_destroy(&nw);
+  return rc;
+}
+
+void pp_newton_invalidate(pp_newton *nw) {
+  nw->tangent_valid = 0;
+  nw->factor_current = 0;
+}
+
+void pp_newton_hold(pp_newton *nw, pp_idx i, int hold) {
+  if ((nw->held[i] != 0) == (hold != 0)) return;
+  nw->held[i] = (uint8_t)(hold != 0);
+  pp_newton_invalidate(nw);
+}
+
+int pp_newton_is_held(const pp_newton *nw, pp_idx i) { return nw->held[i]; }
+int64_t pp_newton_ndof(const pp_newton *nw) { return nw->ndof; }
+const double *pp_newton_last_residual(const pp_newton *nw) { return nw->F; }
+pp_newton_stats pp_newton_get_stats(const pp_newton *nw) { return nw->st; }
+
+pp_chol_stats pp_newton_chol_stats(const pp_newton *nw) {
+  pp_chol_stats z;
+  memset(&z, 0, sizeof z);
+  return nw->chol ? pp_chol_get_stats(nw->chol) : z;
+}
+
+/* Values of K from the callback's point blocks; held rows/columns become identity. */
+static int assemble(pp_newton *nw) {
+  double t0 = now();
+  const pp_csr *P = nw->prob.pattern;
+  const int dim = nw->dim, d2 = dim * dim;
+  const pp_idx n = nw->n;
+  pp_csr *K = &nw->K;
+  if (nw->prob.prepare) nw->prob.prepare(nw->prob.ctx);
+  int err = 0;
+  double dsum = 0;
+  int64_t dcnt = 0;
+  const double dscale = nw->dscale;
+#pragma omp parallel default(none) shared(nw, P, K, n, dim, d2, err, dscale) reduction(+ : dsum, dcnt)
+  {
+    int32_t *pos = malloc(((size_t)n + 1) * sizeof *pos);
+    double *blocks = malloc(((size_t)nw->maxrow + 1) * (size_t)d2 * sizeof *blocks);
+    if (!pos || !blocks) {
+#pragma omp atomic write
+      err = 1;
+    } else {
+      for (pp_idx i = 0; i <= n; ++i) pos[i] = -1;
+    }
+#pragma omp for schedule(dynamic, 64)
+    for (pp_idx i = 0; i < n; ++i) {
+      if (!pos || !blocks) continue;
+      int any = 0;
+      for (int a = 0; a < dim; ++a) any |= nw->dof[(size_t)i * dim + a] >= 0;
+      if (!any) continue;
+      nw->prob.tangent_row(nw->prob.ctx, i, pos, blocks);
+      for (int a = 0; a < dim; ++a) {
+        int32_t r = nw->dof[(size_t)i * dim + a];
+        if (r < 0) continue;
+        int64_t at = K->ptr[r];
+        for (int64_t e = P->ptr[i]; e < P->ptr[i + 1]; ++e) {
+          pp_idx k = P->col[e];
+          if (k < i) continue;
+          const double *B = blocks + (size_t)(e - P->ptr[i]) * (size_t)d2;
+          for (int b = 0; b < dim; ++b) {
+            if (nw->dof[(size_t)k * dim + b] < 0 || !upper_of(i, a, k, b)) continue;
+            double v = B[a * dim + b];
+            if (k == i && b == a) {
+              if (!nw->held[i] && v > 0) dsum += v, dcnt++;
+              if (nw->held[i]) v = v > 0 ? v : dscale;
+            } else if (nw->held[i] || nw->held[k]) {
+              v = 0.0;
+            }
+            K->val[at++] = v;
+          }
+        }
+      }
+    }
+    free(pos);
+    free(blocks);
+  }
+  PP_CHECK(!err, PP_ERR_NOMEM, "out of memory assembling the tangent");
+  if (dcnt > 0) nw->dscale = dsum / (double)dcnt;
+  nw->tangent_valid = 1;
+  nw->factor_current = 0;
+  nw->st.assemblies++;
+  nw->st.t_assembly += now() - t0;
+  return 0;
+}
+
+/* Name the point and component of a DOF in an error message. */
+static int dof_error(const pp_newton *nw, int code, int64_t dof, const char *what) {
+  int64_t k = dof >= 0 && dof < nw->ndof ? nw->dof_pt[dof] : -1;
+  return pp_error_set(code, __FILE__, __LINE__, __func__, "%s at point %lld, component %c", what,
+                      (long long)(k >= 0 ? k / nw->dim : -1), "xyz"[k >= 0 ? k % nw->dim : 0]);
+}
+
+static int factorise(pp_newton *nw) {
+  double t0 = now();
+  int rc = pp_chol_factorise(nw->chol, &nw->K);
+  nw->st.t_factorise += now() - t0;
+  if (rc == PP_ERR_NOT_SPD) {
+    pp_error_clear();
+    return dof_error(nw, PP_ERR_NOT_SPD, pp_chol_minor(nw->chol),
+                     "the stiffness matrix is not positive definite (a mechanism or an unsupported "
+                     "piece?)");
+  }
+  PP_CALL(rc);
+  nw->have_factor = 1;
+  nw->factor_current = 1;
+  nw->st.factorisations++;
+  return 0;
+}
+
+/* du = K⁻¹ r: direct with a current factor, else CG on a stale one, else refactorise. */
+static int linear_solve(pp_newton *nw) {
+  double t0 = now();
+  if (!nw->tangent_valid) PP_CALL(assemble(nw));
+  if (!nw->factor_current && nw->have_factor && nw->opts.reuse) {
+    int it = 0;
+    double rel = 0;
+    memset(nw->du, 0, (size_t)nw->ndof * sizeof(double));
+    int rc = pp_chol_pcg(nw->chol, &nw->K, nw->r, nw->du, 1e-3 * nw->opts.rtol, nw->opts.pcg_maxit,
+                         &it, &rel);
+    nw->st.pcg_iterations += it;
+    if (rc == 0) {
+      nw->st.pcg_solves++;
+      nw->st.t_solve += now() - t0;
+      return 0;
+    }
+    pp_error_clear(); /* the stale factor is too far off: refactorise */
+  }
+  if (!nw->factor_current) PP_CALL(factorise(nw));
+  PP_CALL(pp_chol_solve(nw->chol, nw->r, nw->du));
+  nw->st.direct_solves++;
+  nw->st.t_solve += now() - t0;
+  return 0;
+}
+
+int pp_newton_solve(pp_newton *nw, double *u, double fscale) {
+  const int dim = nw->dim;
+  const size_t nd = (size_t)nw->n * (size_t)dim;
+  double ref = 0;
+  nw->st.iterations = 0;
+  for (int it = 0;; ++it) {
+    double t0 = now();
+    nw->prob.residual(nw->prob.ctx, u, nw->F);
+    nw->st.t_residual += now() - t0;
+    /* gather the free residual, its norm and the worst entry */
+    double nrm2 = 0, worst = -1;
+    int64_t wdof = -1;
+    for (size_t k = 0; k < nd; ++k) {
+      int32_t r = nw->dof[k];
+      if (r < 0) continue;
+      double v = nw->held[k / (size_t)dim] ? 0.0 : nw->F[k];
+      nw->r[r] = v;
+      if (!isfinite(v)) return dof_error(nw, PP_ERR_NUMERIC, r, "the residual is not finite");
+      nrm2 += v * v;
+      if (fabs(v) > worst) worst = fabs(v), wdof = r;
+    }
+    double nrm = sqrt(nrm2);
+    if (it == 0) ref = fmax(nrm, fscale);
+    nw->st.residual = nrm;
+    nw->st.worst_dof = wdof;
+    if (nrm <= nw->opts.rtol * ref + nw->opts.atol || nw->ndof == 0) {
+      nw->st.iterations = it;
+      return 0;
+    }
+    if (it == nw->opts.maxit)
+      return dof_error(nw, PP_ERR_NUMERIC, wdof, "Newton did not converge (largest residual)");
+    PP_CALL(linear_solve(nw));
+    for (size_t k = 0; k < nd; ++k) {
+      int32_t r = nw->dof[k];
+      if (r >= 0 && !nw->held[k / (size_t)dim]) u[k] += nw->du[r];
+    }
+    nw->st.total_iterations++;
+    nw->st.iterations = it + 1;
+  }
+}

@@ -1,0 +1,430 @@
+/*
+ * pp_solid.c — LPS kernels, tangent rows, breakage and damage (see solid.h for the
+ * equations and conventions).
+ *
+ * Kernel layout.  pp_solid_force runs two passes over the bond CSR, each owner-computes:
+ *   pass 1: θ_i from the intact bonds of i, then s_i = a_i θ_i + c_i;
+ *   pass 2: f_i = Σ_j ω β V_j [(s_i + s_j) ξ + (b_i + b_j)(ξ·η)/x² ξ],
+ * which needs only the partner's s_j, b_j, position and displacement: no per-bond t_ij is
+ * stored, no sqrt is taken (1/x² comes from the lattice length class).  Pass 2 depends on
+ * s of neighbours, so the passes are separated by the implicit barrier of the first loop
+ * (the double buffering of LAMMPS's s0/s0_new is not needed: θ is written in pass 1 only).
+ *
+ * Tangent.  K = −∂F/∂u with F_i = V_i f_i splits into the bond term (pairs i–j) and the
+ * dilatation term, which couples i to every point within two bond steps:
+ *   ∂F_i/∂u_k ∋ Σ_{l ∈ {i} ∪ N(i)} h_il ⊗ ∂θ_l/∂u_k,
+ *   h_ii = V_i ∂s_i/∂θ_i G_i,  h_il = V_i β_il V_l ∂s_l/∂θ_l ξ_il,  G_i = Σ_j ω β V_j ξ_ij,
+ *   ∂θ_l/∂u_k = (d/m_l) ω β_lk V_k ξ_lk  (k ∈ N(l)),  ∂θ_l/∂u_l = −(d/m_l) G_l.
+ * Rows are filled independently (row-owned, no atomics).
+ */
+#include "periporo/solid.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "periporo/error.h"
+
+#define MAXD 3
+
+void pp_solid_destroy(pp_solid **ps) {
+  if (!ps || !*ps) return;
+  pp_solid *s = *ps;
+  free(s->m);
+  free(s->a);
+  free(s->bcoef);
+  free(s->c);
+  free(s->q);
+  free(s->theta);
+  free(s->s);
+  free(s->dsdt);
+  free(s->G);
+  free(s->state);
+  free(s);
+  *ps = NULL;
+}
+
+/* 1/x² of bond k. */
+static inline double inv_x2(const pp_solid *s, int64_t k) {
+  if (s->b->cls) return s->inv_x2[s->b->cls[k]];
+  double x = (double)s->b->len[k];
+  return 1.0 / (x * x);
+}
+
+static inline int intact(const pp_solid *s, int64_t k) {
+  return !s->state || !(s->state[k] & PP_BOND_BROKEN);
+}
+
+int pp_solid_create(const pp_points *p, const pp_bonds *b, double K, double mu, int fracture,
+                    pp_solid **out) {
+  int rc = 0;
+  *out = NULL;
+  pp_solid *s = calloc(1, sizeof *s);
+  PP_CHECK(s != NULL, PP_ERR_NOMEM, "out of memory for the solid");
+  s->dim = p->dim;
+  s->n = p->n;
+  s->p = p;
+  s->b = b;
+  /* MODEL.md: 3D κ = K, α = 15 μ; 2D plane strain κ = K + μ/3, α = 8 μ */
+  s->kappa = p->dim == 3 ? K : K + mu / 3.0;
+  s->alpha = p->dim == 3 ? 15.0 * mu : 8.0 * mu;
+  const size_t cap = (size_t)p->cap;
+  PP_TRY(rc, pp_alloc(cap, sizeof(double), (void **)&s->m, "weighted volumes"));
+  PP_TRY(rc, pp_alloc(cap, sizeof(double), (void **)&s->a, "solid coefficients"));
+  PP_TRY(rc, pp_alloc(cap, sizeof(double), (void **)&s->bcoef, "solid coefficients"));
+  PP_TRY(rc, pp_alloc(cap, sizeof(double), (void **)&s->c, "solid coefficients"));
+  PP_TRY(rc, pp_alloc(cap, sizeof(double), (void **)&s->q, "constant stress"));
+  PP_TRY(rc, pp_alloc(cap, sizeof(double), (void **)&s->theta, "dilatation"));
+  PP_TRY(rc, pp_alloc(cap, sizeof(double), (void **)&s->s, "dilatation stress"));
+  PP_TRY(rc, pp_alloc(cap, sizeof(double), (void **)&s->dsdt, "tangent coefficients"));
+  PP_TRY(rc, pp_alloc(cap * (size_t)p->dim, sizeof(double), (void **)&s->G, "family vectors"));
+  if (fracture && b->nbonds > 0)
+    PP_TRY(rc, pp_alloc((size_t)b->nbonds, 1, (void **)&s->state, "bond states"));
+  for (int k = 0; k < PP_MAX_CLASS; ++k)
+    s->inv_x2[k] = k > 0 ? 1.0 / (b->cls_len[k] * b->cls_len[k]) : 0.0;
+
+  /* m_i = Σ β V_j x², over the formed bonds of the reference family */
+  const pp_idx n = p->n;
+  const int dim = p->dim;
+  const double kap = s->kappa, alp = s->alpha;
+#pragma omp parallel for default(none) shared(s, b, p, n, dim, kap, alp) schedule(static)
+  for (pp_idx i = 0; i < n; ++i) {
+    double m = 0;
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      double x2 = 1.0 / inv_x2(s, k);
+      m += pp_bond_vfrac(b, k) * p->vol[b->j[k]] * x2;
+    }
+    s->m[i] = m;
+    double inv = m > 0 ? 1.0 / m : 0.0;
+    s->a[i] = (dim * kap - alp / dim) * inv;
+    s->bcoef[i] = alp * inv;
+    s->dsdt[i] = s->a[i];
+  }
+  *out = s;
+  return 0;
+fail:
+  pp_solid_destroy(&s);
+  return rc;
+}
+
+void pp_solid_set_q(pp_solid *s, const double *q) {
+  const pp_idx n = s->n;
+  const int dim = s->dim;
+#pragma omp parallel for default(none) shared(s, q, n, dim) schedule(static)
+  for (pp_idx i = 0; i < n; ++i) {
+    s->q[i] = q ? q[i] : 0.0;
+    s->c[i] = s->m[i] > 0 ? dim * s->q[i] / s->m[i] : 0.0;
+  }
+}
+
+void pp_solid_force(pp_solid *s, const double *u, double *f) {
+  const pp_bonds *b = s->b;
+  const pp_points *p = s->p;
+  const pp_idx n = s->n;
+  const int dim = s->dim;
+  const double *X = p->x[0], *Y = p->x[1], *Z = dim == 3 ? p->x[2] : NULL;
+  /* ---- pass 1: dilatation */
+#pragma omp parallel for default(none) shared(s, b, p, u, n, dim, X, Y, Z) schedule(static)
+  for (pp_idx i = 0; i < n; ++i) {
+    double acc = 0;
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      if (!intact(s, k)) continue;
+      const pp_idx j = b->j[k];
+      double dot = (X[j] - X[i]) * (u[(size_t)j * dim] - u[(size_t)i * dim]) +
+                   (Y[j] - Y[i]) * (u[(size_t)j * dim + 1] - u[(size_t)i * dim + 1]);
+      if (Z) dot += (Z[j] - Z[i]) * (u[(size_t)j * 3 + 2] - u[(size_t)i * 3 + 2]);
+      acc += pp_bond_vfrac(b, k) * p->vol[j] * dot;
+    }
+    double th = s->m[i] > 0 ? dim * acc / s->m[i] : 0.0;
+    s->theta[i] = th;
+    s->s[i] = s->a[i] * th + s->c[i];
+  }
+  /* ---- pass 2: force density */
+#pragma omp parallel for default(none) shared(s, b, p, u, f, n, dim, X, Y, Z) schedule(static)
+  for (pp_idx i = 0; i < n; ++i) {
+    double fx = 0, fy = 0, fz = 0;
+    const double si = s->s[i], bi = s->bcoef[i];
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      if (!intact(s, k)) continue;
+      const pp_idx j = b->j[k];
+      const double ex = X[j] - X[i], ey = Y[j] - Y[i], ez = Z ? Z[j] - Z[i] : 0.0;
+      double dot = ex * (u[(size_t)j * dim] - u[(size_t)i * dim]) +
+                   ey * (u[(size_t)j * dim + 1] - u[(size_t)i * dim + 1]);
+      if (Z) dot += ez * (u[(size_t)j * 3 + 2] - u[(size_t)i * 3 + 2]);
+      const double w = pp_bond_vfrac(b, k) * p->vol[j];
+      const double coef = w * ((si + s->s[j]) + (bi + s->bcoef[j]) * dot * inv_x2(s, k));
+      fx += coef * ex;
+      fy += coef * ey;
+      fz += coef * ez;
+    }
+    f[(size_t)i * dim] = fx;
+    f[(size_t)i * dim + 1] = fy;
+    if (Z) f[(size_t)i * 3 + 2] = fz;
+  }
+}
+
+void pp_solid_force_ref(const pp_solid *s, const double *u, double *f, double *theta) {
+  const pp_bonds *b = s->b;
+  const pp_points *p = s->p;
+  const int dim = s->dim;
+  /* dilatation, straight from the definition θ_i = (d/m_i) Σ ω β V_j x e */
+  for (pp_idx i = 0; i < s->n; ++i) {
+    double acc = 0;
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      if (s->state && (s->state[k] & PP_BOND_BROKEN)) continue;
+      pp_idx j = b->j[k];
+      double xi[MAXD], x = 0, e = 0;
+      for (int d = 0; d < dim; ++d) xi[d] = p->x[d][j] - p->x[d][i], x += xi[d] * xi[d];
+      x = sqrt(x);
+      for (int d = 0; d < dim; ++d) e += xi[d] / x * (u[(size_t)j * dim + d] - u[(size_t)i * dim + d]);
+      acc += pp_bond_vfrac(b, k) * p->vol[j] * x * e;
+    }
+    theta[i] = s->m[i] > 0 ? dim * acc / s->m[i] : 0.0;
+  }
+  /* t_ij and t_ji bond by bond, then f_i = Σ (t_ij + t_ji) M0 β V_j */
+  for (pp_idx i = 0; i < s->n; ++i) {
+    double acc[MAXD] = {0, 0, 0};
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      if (s->state && (s->state[k] & PP_BOND_BROKEN)) continue;
+      pp_idx j = b->j[k];
+      double xi[MAXD], x = 0, e = 0;
+      for (int d = 0; d < dim; ++d) xi[d] = p->x[d][j] - p->x[d][i], x += xi[d] * xi[d];
+      x = sqrt(x);
+      for (int d = 0; d < dim; ++d) e += xi[d] / x * (u[(size_t)j * dim + d] - u[(size_t)i * dim + d]);
+      double tij = 0, tji = 0;
+      if (s->m[i] > 0)
+        tij = dim * s->kappa * theta[i] / s->m[i] * x + s->alpha / s->m[i] * (e - theta[i] * x / dim) +
+              dim * s->q[i] / s->m[i] * x;
+      if (s->m[j] > 0)
+        tji = dim * s->kappa * theta[j] / s->m[j] * x + s->alpha / s->m[j] * (e - theta[j] * x / dim) +
+              dim * s->q[j] / s->m[j] * x;
+      for (int d = 0; d < dim; ++d) acc[d] += (tij + tji) * xi[d] / x * pp_bond_vfrac(b, k) * p->vol[j];
+    }
+    for (int d = 0; d < dim; ++d) f[(size_t)i * dim + d] = acc[d];
+  }
+}
+
+/* ------------------------------------------------------------------ tangent */
+
+int pp_solid_pattern(const pp_solid *s, pp_csr *pat) {
+  const pp_bonds *b = s->b;
+  const pp_idx n = s->n;
+  int rc = 0;
+  memset(pat, 0, sizeof *pat);
+  pat->nrows = pat->ncols = n;
+  PP_TRY(rc, pp_alloc((size_t)n + 1, sizeof(int64_t), (void **)&pat->ptr, "tangent pattern"));
+  /* count (parallel, per-thread stamps), scan, fill + sort */
+  int err = 0;
+  for (int pass = 0; pass < 2; ++pass) {
+#pragma omp parallel default(none) shared(b, pat, n, pass, err)
+    {
+      int32_t *stamp = malloc(((size_t)n + 1) * sizeof *stamp);
+      if (!stamp) {
+#pragma omp atomic write
+        err = 1;
+      } else {
+        for (pp_idx i = 0; i <= n; ++i) stamp[i] = -1;
+      }
+#pragma omp for schedule(dynamic, 128)
+      for (pp_idx i = 0; i < n; ++i) {
+        if (!stamp) continue;
+        int64_t cnt = 0, at = pass ? pat->ptr[i] : 0;
+        stamp[i] = i;
+        if (pass) pat->col[at + cnt] = i;
+        ++cnt;
+        for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+          pp_idx j = b->j[k];
+          if (stamp[j] != i) {
+            stamp[j] = i;
+            if (pass) pat->col[at + cnt] = j;
+            ++cnt;
+          }
+          for (int64_t l = b->ptr[j]; l < b->ptr[j + 1]; ++l) {
+            pp_idx m = b->j[l];
+            if (stamp[m] == i) continue;
+            stamp[m] = i;
+            if (pass) pat->col[at + cnt] = m;
+            ++cnt;
+          }
+        }
+        if (!pass) {
+          pat->ptr[i + 1] = cnt;
+        } else { /* insertion sort is fine: rows are a few hundred, mostly ordered */
+          pp_idx *c = pat->col + at;
+          for (int64_t x = 1; x < cnt; ++x) {
+            pp_idx v = c[x];
+            int64_t y = x - 1;
+            while (y >= 0 && c[y] > v) c[y + 1] = c[y], --y;
+            c[y + 1] = v;
+          }
+        }
+      }
+      free(stamp);
+    }
+    if (err) PP_FAIL(rc, PP_ERR_NOMEM, "out of memory building the tangent pattern");
+    if (!pass) {
+      for (pp_idx i = 0; i < n; ++i) pat->ptr[i + 1] += pat->ptr[i];
+      pat->nnz = pat->ptr[n];
+      PP_TRY(rc, pp_alloc((size_t)pat->nnz, sizeof(pp_idx), (void **)&pat->col, "tangent pattern"));
+    }
+  }
+  return 0;
+fail:
+  pp_csr_free(pat);
+  return rc;
+}
+
+/* G_i = Σ_j ω β V_j ξ_ij, needed by every tangent row; call before filling rows. */
+void pp_solid_prepare_tangent(pp_solid *s) {
+  const pp_bonds *b = s->b;
+  const pp_points *p = s->p;
+  const pp_idx n = s->n;
+  const int dim = s->dim;
+#pragma omp parallel for default(none) shared(s, b, p, n, dim) schedule(static)
+  for (pp_idx i = 0; i < n; ++i) {
+    double g[MAXD] = {0, 0, 0};
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      if (!intact(s, k)) continue;
+      pp_idx j = b->j[k];
+      double w = pp_bond_vfrac(b, k) * p->vol[j];
+      for (int d = 0; d < dim; ++d) g[d] += w * (p->x[d][j] - p->x[d][i]);
+    }
+    for (int d = 0; d < dim; ++d) s->G[(size_t)i * dim + d] = g[d];
+  }
+}
+
+/* blocks[pos[k]] -= h ⊗ g  (dim × dim), skipping columns that are not stored. */
+static inline void add_outer(double *blocks, const int32_t *pos, pp_idx k, int dim, double sc,
+                             const double *h, const double *g) {
+  int32_t at = pos[k];
+  if (at < 0) return;
+  double *B = blocks + (size_t)at * (size_t)(dim * dim);
+  for (int a = 0; a < dim; ++a)
+    for (int c = 0; c < dim; ++c) B[a * dim + c] += sc * h[a] * g[c];
+}
+
+void pp_solid_tangent_row(const pp_solid *s, const pp_csr *pat, pp_idx i, int upper, int32_t *pos,
+                          double *blocks) {
+  const pp_bonds *b = s->b;
+  const pp_points *p = s->p;
+  const int dim = s->dim;
+  const int64_t r0 = pat->ptr[i], r1 = pat->ptr[i + 1];
+  for (int64_t e = r0; e < r1; ++e)
+    if (!upper || pat->col[e] >= i) pos[pat->col[e]] = (int32_t)(e - r0);
+  memset(blocks, 0, (size_t)(r1 - r0) * (size_t)(dim * dim) * sizeof(double));
+  const double Vi = p->vol[i];
+  double xi[MAXD], h[MAXD], g[MAXD];
+
+  /* ---- bond term: K_ij −= c ξξᵀ, K_ii += c ξξᵀ, c = V_i β V_j (b_i + b_j) / x² */
+  for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+    if (!intact(s, k)) continue;
+    pp_idx j = b->j[k];
+    for (int d = 0; d < dim; ++d) xi[d] = p->x[d][j] - p->x[d][i];
+    double c = Vi * pp_bond_vfrac(b, k) * p->vol[j] * (s->bcoef[i] + s->bcoef[j]) * inv_x2(s, k);
+    add_outer(blocks, pos, j, dim, -c, xi, xi);
+    add_outer(blocks, pos, i, dim, c, xi, xi);
+  }
+
+  /* ---- dilatation term: K_ik −= Σ_l h_il ⊗ ∂θ_l/∂u_k */
+  for (int64_t kk = b->ptr[i] - 1; kk < b->ptr[i + 1]; ++kk) {
+    pp_idx l;
+    if (kk < b->ptr[i]) { /* l = i: h_ii = V_i ∂s_i/∂θ_i G_i */
+      l = i;
+      for (int d = 0; d < dim; ++d) h[d] = Vi * s->dsdt[i] * s->G[(size_t)i * dim + d];
+    } else {
+      if (!intact(s, kk)) continue;
+      l = b->j[kk];
+      double w = Vi * pp_bond_vfrac(b, kk) * p->vol[l] * s->dsdt[l];
+      for (int d = 0; d < dim; ++d) h[d] = w * (p->x[d][l] - p->x[d][i]);
+    }
+    if (s->m[l] <= 0) continue;
+    const double dm = dim / s->m[l];
+    /* k = l: ∂θ_l/∂u_l = −(d/m_l) G_l */
+    for (int d = 0; d < dim; ++d) g[d] = -dm * s->G[(size_t)l * dim + d];
+    add_outer(blocks, pos, l, dim, -1.0, h, g);
+    for (int64_t q = b->ptr[l]; q < b->ptr[l + 1]; ++q) {
+      if (!intact(s, q)) continue;
+      pp_idx k = b->j[q];
+      if (pos[k] < 0) continue;
+      double w = dm * pp_bond_vfrac(b, q) * p->vol[k];
+      for (int d = 0; d < dim; ++d) g[d] = w * (p->x[d][k] - p->x[d][l]);
+      add_outer(blocks, pos, k, dim, -1.0, h, g);
+    }
+  }
+  for (int64_t e = r0; e < r1; ++e) pos[pat->col[e]] = -1;
+}
+
+/* ------------------------------------------------------------------ breakage, damage */
+
+double pp_solid_stretch(const pp_solid *s, const double *u, pp_idx i, int64_t k, int total) {
+  const pp_points *p = s->p;
+  const int dim = s->dim;
+  pp_idx j = s->b->j[k];
+  double dot = 0;
+  for (int d = 0; d < dim; ++d)
+    dot += (p->x[d][j] - p->x[d][i]) * (u[(size_t)j * dim + d] - u[(size_t)i * dim + d]);
+  double st = dot * inv_x2(s, k);
+  if (total) st += (s->q[i] + s->q[j]) / (2.0 * dim * s->kappa); /* s − s_h */
+  return st;
+}
+
+int64_t pp_solid_break(pp_solid *s, const double *u, double s_cr, int total) {
+  if (!s->state) return 0;
+  const pp_bonds *b = s->b;
+  const pp_idx n = s->n;
+  int64_t broken = 0;
+#pragma omp parallel for default(none) shared(s, b, u, n, s_cr, total) reduction(+ : broken) \
+    schedule(static)
+  for (pp_idx i = 0; i < n; ++i)
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      if (b->j[k] < i || s->state[k]) continue; /* each pair once, from its lower end */
+      if (pp_solid_stretch(s, u, i, k, total) >= s_cr) {
+        s->state[k] |= PP_BOND_BROKEN;
+        s->state[b->mirror[k]] |= PP_BOND_BROKEN;
+        broken += 2;
+      }
+    }
+  s->nbroken += broken;
+  return broken;
+}
+
+void pp_solid_protect(pp_solid *s, const uint8_t *mask, double dist) {
+  if (!s->state) return;
+  const pp_points *p = s->p;
+  const pp_bonds *b = s->b;
+  const int dim = s->dim;
+  const double d2 = dist * dist * (1 + 1e-10);
+  for (pp_idx i = 0; i < s->n; ++i) {
+    int near = 0;
+    for (pp_idx j = 0; j < s->n && !near; ++j) {
+      if (!mask[j]) continue;
+      double r2 = 0;
+      for (int d = 0; d < dim; ++d) r2 += (p->x[d][j] - p->x[d][i]) * (p->x[d][j] - p->x[d][i]);
+      near = r2 <= d2;
+    }
+    if (!near) continue;
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      s->state[k] |= PP_BOND_UNBREAKABLE;
+      s->state[b->mirror[k]] |= PP_BOND_UNBREAKABLE;
+    }
+  }
+}
+
+void pp_solid_damage(const pp_solid *s, double *zeta) {
+  const pp_bonds *b = s->b;
+  const pp_points *p = s->p;
+  const pp_idx n = s->n;
+#pragma omp parallel for default(none) shared(s, b, p, zeta, n) schedule(static)
+  for (pp_idx i = 0; i < n; ++i) {
+    double v = 0;
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k)
+      if (intact(s, k)) v += pp_bond_vfrac(b, k) * p->vol[b->j[k]];
+    zeta[i] = b->vol_all[i] > 0 ? 1.0 - v / b->vol_all[i] : 0.0;
+  }
+}
+
+int64_t pp_solid_intact(const pp_solid *s, pp_idx i) {
+  int64_t c = 0;
+  for (int64_t k = s->b->ptr[i]; k < s->b->ptr[i + 1]; ++k) c += intact(s, k);
+  return c;
+}

@@ -1,0 +1,598 @@
+/*
+ * pp_stepper.c — the time loop (see stepper.h).
+ *
+ * Layout: setup (solid, prescribed mask, loads, Newton solver) → initial output →
+ * step loop { try_step (Newton, breakage, re-solves) → accept or undo and cut } → close.
+ * The mechanics problem reaches the Newton solver only through the two callbacks below
+ * (residual, tangent_row), which add the Newmark inertia terms when the scene asks.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "periporo/stepper.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "periporo/error.h"
+#include "periporo/fluid.h"
+#include "periporo/newton.h"
+#include "periporo/output.h"
+#include "periporo/solid.h"
+
+#define MAX_RESOLVES 50    /* re-solves per step before the step is cut */
+#define MAX_CUTS 10        /* halvings of a step before the cascade is followed to its end */
+#define CASCADE_CAP 100000 /* re-solves of a followed cascade */
+#define GRAVITY 9.81       /* m/s² (MODEL.md constants) */
+
+typedef struct {
+  const pp_scene *s;
+  const pp_model *m;
+  const pp_points *p;
+  const pp_bonds *b;
+  int dim;
+  pp_idx n;
+  size_t nd;
+  pp_solid *solid;
+  pp_csr pattern;
+  pp_newton *nw;
+  uint8_t *presc; /* nd: prescribed component */
+  double *u, *u_save, *fext, *zeta, *work;
+  /* dynamics (Newmark, average acceleration) */
+  int dyn;
+  double dt;
+  double *mass, *un, *vn, *an, *v, *a;
+  int32_t *diag_at; /* position of column i in pattern row i */
+  /* breakage */
+  double s_cr;
+  int total;
+  int64_t *undo;
+  size_t nundo, capundo;
+  /* histories */
+  FILE *hist;
+  int nloaded, loaded[PP_MAX_ITEMS], main_load;
+  double water_mass;
+  double sr0; /* initial degree of saturation */
+  /* output series */
+  int nout;
+  double *out_t;
+  char (*out_name)[32];
+  char dir[1100];
+  pp_run_result *res;
+} run;
+
+/* ------------------------------------------------------------------ callbacks */
+
+static void cb_residual(void *ctx, const double *u, double *F) {
+  run *r = ctx;
+  pp_solid_force(r->solid, u, F);
+  const int dim = r->dim;
+  const double dt = r->dt;
+  for (pp_idx i = 0; i < r->n; ++i)
+    for (int a = 0; a < dim; ++a) {
+      size_t k = (size_t)i * dim + a;
+      double Fi = r->p->vol[i] * F[k] + r->fext[k];
+      if (r->dyn) { /* − M a_{n+1}(u) */
+        double acc = 4.0 / (dt * dt) * (u[k] - r->un[k] - dt * r->vn[k]) - r->an[k];
+        Fi -= r->mass[i] * acc;
+      }
+      F[k] = Fi;
+    }
+}
+
+static void cb_prepare(void *ctx) { pp_solid_prepare_tangent(((run *)ctx)->solid); }
+
+static void cb_tangent_row(void *ctx, pp_idx i, int32_t *pos, double *blocks) {
+  run *r = ctx;
+  pp_solid_tangent_row(r->solid, &r->pattern, i, 1, pos, blocks);
+  if (r->dyn) {
+    double *B = blocks + (size_t)r->diag_at[i] * (size_t)(r->dim * r->dim);
+    for (int a = 0; a < r->dim; ++a) B[a * r->dim + a] += 4.0 * r->mass[i] / (r->dt * r->dt);
+  }
+}
+
+/* ------------------------------------------------------------------ setup */
+
+/* Prescribed components at time t. */
+static void apply_prescribed(run *r, double t) {
+  const pp_scene *s = r->s;
+  for (pp_idx i = 0; i < r->n; ++i) {
+    uint32_t mask = r->p->regions[i];
+    if (!mask) continue;
+    for (int g = 0; g < s->nregions; ++g) {
+      if (!(mask >> g & 1u)) continue;
+      const pp_region_def *reg = &s->regions[g];
+      for (int a = 0; a < r->dim; ++a) {
+        if (reg->disp_comp[a]) r->u[(size_t)i * r->dim + a] = reg->disp[a];
+        if (reg->vel_comp[a]) r->u[(size_t)i * r->dim + a] = reg->vel[a] * t;
+      }
+    }
+  }
+}
+
+/* Initial constant stress q_i: p'_0 + S_r(s0) s0 on porous points (pore water frozen). */
+static int setup_q(run *r) {
+  const pp_scene *s = r->s;
+  double *q = r->work;
+  pp_retention ret = {s->mat.retention.n, s->mat.retention.m, s->mat.retention.air_entry,
+                      s->mat.retention.residual, s->mat.retention.maximum};
+  double sr0 = s->mat.retention.n > 1 && s->mat.retention.air_entry > 0
+                   ? pp_fluid_saturation(&ret, -s->init.suction)
+                   : 1.0;
+  double phi = s->mat.porosity, rhow = s->mat.water_density;
+  r->water_mass = 0;
+  r->sr0 = sr0;
+  for (pp_idx i = 0; i < r->n; ++i) {
+    int por = (r->p->flags[i] & PP_PT_POROUS) != 0;
+    q[i] = por ? s->init.effective_stress + sr0 * s->init.suction : 0.0;
+    if (por) r->water_mass += rhow * phi * sr0 * r->p->vol[i];
+  }
+  pp_solid_set_q(r->solid, q);
+  return 0;
+}
+
+/* Body forces (gravity) and tractions as point forces (N). */
+static int setup_loads(run *r) {
+  const pp_scene *s = r->s;
+  const double h = r->p->spacing;
+  memset(r->fext, 0, r->nd * sizeof(double));
+  for (pp_idx i = 0; i < r->n; ++i) {
+    /* mixture density (1 − φ) ρ_s + S_r φ ρ_w; mould points carry no water */
+    const int por = (r->p->flags[i] & PP_PT_POROUS) != 0;
+    const double rho = (1 - s->mat.porosity) * s->mat.density +
+                       (por ? r->sr0 * s->mat.porosity * s->mat.water_density : 0.0);
+    if (s->physics.gravity) r->fext[(size_t)i * r->dim + (r->dim - 1)] -= rho * GRAVITY * r->p->vol[i];
+    if (r->mass) r->mass[i] = rho * r->p->vol[i];
+  }
+  for (int g = 0; g < s->nregions; ++g) {
+    const pp_region_def *reg = &s->regions[g];
+    if (!(reg->has & PP_BC_TRACTION)) continue;
+    if (reg->face == PP_FACE_NONE)
+      return pp_scene_error_at(reg->src, "a traction on region '%s' needs a face (face: x+, ...) "
+                                         "to give it an area", reg->name);
+    const double area = pow(h, r->dim - 1); /* face area per point of the outer layer */
+    for (pp_idx i = 0; i < r->n; ++i)
+      if (r->p->regions[i] >> g & 1u)
+        for (int a = 0; a < r->dim; ++a) r->fext[(size_t)i * r->dim + a] += reg->traction[a] * area;
+  }
+  return 0;
+}
+
+/* Critical stretch: given, or from G0 with the LPS relations of MODEL.md. */
+static double critical_stretch(const run *r) {
+  const pp_scene *s = r->s;
+  if (s->mat.fracture.critical_stretch > 0) return s->mat.fracture.critical_stretch;
+  const double G0 = s->mat.fracture.fracture_energy, mu = s->mat.shear_modulus;
+  const double K = s->mat.bulk_modulus, delta = s->disc.horizon_ratio * s->disc.spacing;
+  const double pi = 3.14159265358979323846;
+  if (r->dim == 3) return sqrt(G0 / ((3 * mu + pow(0.75, 4) * (K - 5 * mu / 3)) * delta));
+  const double kap = K + mu / 3;
+  return sqrt(G0 / ((6 * mu / pi + 16 / (9 * pi * pi) * (kap - 2 * mu)) * delta));
+}
+
+/* ------------------------------------------------------------------ support, holding */
+
+static pp_idx find(pp_idx *par, pp_idx x) {
+  while (par[x] != x) {
+    par[x] = par[par[x]];
+    x = par[x];
+  }
+  return x;
+}
+
+/* Hold every point of a connected piece (intact bonds) that has no prescribed component.
+ * Returns the number of points held now; *unsupported counts pieces of ≥ 2 points. */
+static int64_t update_support(run *r, int64_t *unsupported) {
+  pp_idx *par = (pp_idx *)r->work; /* n ints fit in n doubles */
+  uint8_t *sup = (uint8_t *)(par + r->n);
+  const pp_bonds *b = r->b;
+  for (pp_idx i = 0; i < r->n; ++i) par[i] = i;
+  for (pp_idx i = 0; i < r->n; ++i)
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      if (b->j[k] < i || (r->solid->state && (r->solid->state[k] & PP_BOND_BROKEN))) continue;
+      pp_idx x = find(par, i), y = find(par, b->j[k]);
+      if (x != y) par[x > y ? x : y] = x < y ? x : y;
+    }
+  memset(sup, 0, (size_t)r->n);
+  for (pp_idx i = 0; i < r->n; ++i)
+    for (int a = 0; a < r->dim; ++a)
+      if (r->presc[(size_t)i * r->dim + a]) sup[find(par, i)] = 1;
+  int64_t held = 0, pieces = 0;
+  for (pp_idx i = 0; i < r->n; ++i) {
+    pp_idx root = find(par, i);
+    int hold = !sup[root] && !r->dyn;
+    if (hold && root == i && pp_solid_intact(r->solid, i) > 0) pieces++;
+    if (hold != pp_newton_is_held(r->nw, i)) {
+      pp_newton_hold(r->nw, i, hold);
+      held += hold;
+    }
+  }
+  if (unsupported) *unsupported = pieces;
+  return held;
+}
+
+/* ------------------------------------------------------------------ output */
+
+static int write_fields(run *r, double t) {
+  char name[32], path[1200];
+  snprintf(name, sizeof name, "fields_%05d.vtu", r->nout);
+  snprintf(path, sizeof path, "%s/%s", r->dir, name);
+  const pp_scene *s = r->s;
+  const int dim = r->dim;
+  double *ux = r->work, *uy = ux + r->n, *uz = uy + r->n, *pr = uz + r->n, *su = pr + r->n;
+  for (pp_idx i = 0; i < r->n; ++i) {
+    ux[i] = r->u[(size_t)i * dim];
+    uy[i] = r->u[(size_t)i * dim + 1];
+    uz[i] = dim == 3 ? r->u[(size_t)i * dim + 2] : 0.0;
+    int por = (r->p->flags[i] & PP_PT_POROUS) && s->physics.flow;
+    pr[i] = por ? -s->init.suction : 0.0;
+    su[i] = por ? s->init.suction : 0.0;
+  }
+  pp_solid_damage(r->solid, r->zeta);
+  pp_field f[4] = {{"displacement", 3, {ux, uy, uz}},
+                   {"damage", 1, {r->zeta, NULL, NULL}},
+                   {"pressure", 1, {pr, NULL, NULL}},
+                   {"suction", 1, {su, NULL, NULL}}};
+  PP_CALL(pp_output_vtu(path, r->p, f, 4));
+  r->out_t[r->nout] = t;
+  snprintf(r->out_name[r->nout], sizeof r->out_name[0], "%s", name);
+  r->nout++;
+  const char *names[PP_MAX_TIMES + 1];
+  for (int k = 0; k < r->nout; ++k) names[k] = r->out_name[k];
+  snprintf(path, sizeof path, "%s/fields.pvd", r->dir);
+  PP_CALL(pp_output_pvd(path, r->nout, r->out_t, names));
+  r->res->outputs = r->nout;
+  return 0;
+}
+
+static int open_history(run *r) {
+  char path[1200];
+  snprintf(path, sizeof path, "%s/history.csv", r->dir);
+  r->hist = fopen(path, "w");
+  PP_CHECK(r->hist != NULL, PP_ERR_IO, "cannot write %s; check the output folder", path);
+  fprintf(r->hist, "step,time,dt,newton_mech,newton_flow,resolves,bonds_broken,damage_max,"
+                   "water_mass,wall_s");
+  const char *ax = "xyz";
+  for (int pass = 0; pass < 2; ++pass) {
+    if (pass == 0 && r->main_load < 0) continue;
+    for (int q = 0; q < (pass == 0 ? 1 : r->nloaded); ++q) {
+      const char *nm = pass == 0 ? "" : r->s->regions[r->loaded[q]].name;
+      for (int a = 0; a < r->dim; ++a) fprintf(r->hist, ",reaction_%c%s%s", ax[a], pass ? "_" : "", nm);
+      for (int a = 0; a < r->dim; ++a) fprintf(r->hist, ",load_disp_%c%s%s", ax[a], pass ? "_" : "", nm);
+    }
+  }
+  fprintf(r->hist, "\n");
+  fflush(r->hist);
+  return 0;
+}
+
+/* Reaction (force the support exerts, N) and mean prescribed displacement of region g. */
+static void region_reaction(const run *r, int g, double *react, double *disp) {
+  const double *F = pp_newton_last_residual(r->nw);
+  int64_t cnt = 0;
+  for (int a = 0; a < 3; ++a) react[a] = disp[a] = 0;
+  for (pp_idx i = 0; i < r->n; ++i) {
+    if (!(r->p->regions[i] >> g & 1u)) continue;
+    ++cnt;
+    for (int a = 0; a < r->dim; ++a) {
+      size_t k = (size_t)i * r->dim + a;
+      if (r->presc[k]) react[a] -= F[k];
+      disp[a] += r->u[k];
+    }
+  }
+  for (int a = 0; a < r->dim; ++a) disp[a] /= cnt > 0 ? (double)cnt : 1.0;
+}
+
+static int write_history(run *r, int64_t step, double t, double dt, int its, int resolves,
+                         int64_t broken, double dmax, double wall) {
+  fprintf(r->hist, "%lld,%.17g,%.17g,%d,0,%d,%lld,%.17g,%.17g,%.6f", (long long)step, t, dt, its,
+          resolves, (long long)broken, dmax, r->water_mass, wall);
+  double re[3], di[3];
+  for (int pass = 0; pass < 2; ++pass) {
+    if (pass == 0 && r->main_load < 0) continue;
+    for (int q = 0; q < (pass == 0 ? 1 : r->nloaded); ++q) {
+      region_reaction(r, pass == 0 ? r->main_load : r->loaded[q], re, di);
+      for (int a = 0; a < r->dim; ++a) fprintf(r->hist, ",%.17g", re[a]);
+      for (int a = 0; a < r->dim; ++a) fprintf(r->hist, ",%.17g", di[a]);
+    }
+  }
+  fprintf(r->hist, "\n");
+  PP_CHECK(fflush(r->hist) == 0 && !ferror(r->hist), PP_ERR_IO,
+           "cannot append to %s/history.csv; free disk space", r->dir);
+  return 0;
+}
+
+/* ------------------------------------------------------------------ one step */
+
+/* Undo the bonds broken during the step being cut. */
+static void undo_breaks(run *r) {
+  for (size_t k = 0; k < r->nundo; ++k) r->solid->state[r->undo[k]] &= (uint8_t)~PP_BOND_BROKEN;
+  r->solid->nbroken -= (int64_t)r->nundo;
+  if (r->nundo) pp_newton_invalidate(r->nw);
+  r->nundo = 0;
+}
+
+/* Break bonds over the limit and remember them for an undo; returns how many broke. */
+static int64_t break_bonds(run *r) {
+  if (!r->solid->state) return 0;
+  const pp_bonds *b = r->b;
+  /* snapshot broken bits of candidates: record the bonds that flip */
+  int64_t nb = 0;
+  for (pp_idx i = 0; i < r->n; ++i)
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      if (b->j[k] < i || r->solid->state[k]) continue;
+      if (pp_solid_stretch(r->solid, r->u, i, k, r->total) < r->s_cr) continue;
+      if (r->nundo + 2 > r->capundo) {
+        size_t cap = r->capundo ? 2 * r->capundo : 4096;
+        int64_t *nu = realloc(r->undo, cap * sizeof *nu);
+        if (!nu) return -1;
+        r->undo = nu;
+        r->capundo = cap;
+      }
+      r->solid->state[k] |= PP_BOND_BROKEN;
+      r->solid->state[b->mirror[k]] |= PP_BOND_BROKEN;
+      r->undo[r->nundo++] = k;
+      r->undo[r->nundo++] = b->mirror[k];
+      nb += 2;
+    }
+  r->solid->nbroken += nb;
+  if (nb) pp_newton_invalidate(r->nw);
+  return nb;
+}
+
+/* Try the step to t; on failure leave everything as it was (caller restores u). */
+static int try_step(run *r, double t, double fscale, int follow_cascade, int *its, int *resolves,
+                    int64_t *broken) {
+  *its = *resolves = 0;
+  *broken = 0;
+  r->nundo = 0;
+  apply_prescribed(r, t);
+  for (;;) {
+    int rc = pp_newton_solve(r->nw, r->u, fscale);
+    *its += pp_newton_get_stats(r->nw).iterations;
+    if (rc < 0) return rc;
+    int64_t nb = break_bonds(r);
+    PP_CHECK(nb >= 0, PP_ERR_NOMEM, "out of memory recording broken bonds");
+    if (nb == 0) return 0;
+    *broken += nb;
+    r->res->held_points += update_support(r, NULL);
+    if (++*resolves > (follow_cascade ? CASCADE_CAP : MAX_RESOLVES))
+      return pp_error_set(PP_ERR_NUMERIC, __FILE__, __LINE__, __func__,
+                          "bond breakage did not settle after %d re-solves", *resolves);
+  }
+}
+
+/* ------------------------------------------------------------------ the run */
+
+static void run_free(run *r) {
+  pp_newton_destroy(&r->nw);
+  pp_csr_free(&r->pattern);
+  pp_solid_destroy(&r->solid);
+  free(r->presc);
+  free(r->u);
+  free(r->u_save);
+  free(r->fext);
+  free(r->zeta);
+  free(r->work);
+  free(r->mass);
+  free(r->un);
+  free(r->vn);
+  free(r->an);
+  free(r->v);
+  free(r->a);
+  free(r->diag_at);
+  free(r->undo);
+  free(r->out_t);
+  free(r->out_name);
+  if (r->hist) fclose(r->hist);
+}
+
+static int setup(run *r) {
+  const pp_scene *s = r->s;
+  const size_t nd = r->nd, n = (size_t)r->n;
+  PP_CHECK(!s->physics.flow, PP_ERR_INPUT,
+           "%s: physics.flow is on, but this version runs the solid only (the coupled flow step "
+           "is not built yet); set physics.flow: false (or --set physics.flow=false) to run it dry, "
+           "or use 'periporo check' for the coupled model's sizes", s->path);
+  PP_CHECK(s->physics.mechanics, PP_ERR_INPUT,
+           "%s: physics.mechanics is off; runs without mechanics need the flow solver, which this "
+           "version does not have yet", s->path);
+  PP_CALL(pp_solid_create(r->p, r->b, s->mat.bulk_modulus, s->mat.shear_modulus,
+                          s->physics.fracture, &r->solid));
+  PP_CALL(pp_alloc(nd, 1, (void **)&r->presc, "prescribed mask"));
+  PP_CALL(pp_alloc(nd, sizeof(double), (void **)&r->u, "displacements"));
+  PP_CALL(pp_alloc(nd, sizeof(double), (void **)&r->u_save, "displacements"));
+  PP_CALL(pp_alloc(nd, sizeof(double), (void **)&r->fext, "loads"));
+  PP_CALL(pp_alloc(n, sizeof(double), (void **)&r->zeta, "damage"));
+  PP_CALL(pp_alloc(5 * n + 8, sizeof(double), (void **)&r->work, "scratch"));
+  PP_CALL(pp_alloc(PP_MAX_TIMES + 2, sizeof(double), (void **)&r->out_t, "output times"));
+  PP_CALL(pp_alloc(PP_MAX_TIMES + 2, 32, (void **)&r->out_name, "output names"));
+  r->dyn = s->physics.dynamics;
+  if (r->dyn) {
+    PP_CALL(pp_alloc(n, sizeof(double), (void **)&r->mass, "masses"));
+    double **vecs[5] = {&r->un, &r->vn, &r->an, &r->v, &r->a};
+    for (int k = 0; k < 5; ++k) PP_CALL(pp_alloc(nd, sizeof(double), (void **)vecs[k], "Newmark state"));
+  }
+  /* prescribed components, loaded regions */
+  r->main_load = -1;
+  for (int g = 0; g < s->nregions; ++g) {
+    const pp_region_def *reg = &s->regions[g];
+    if (!(reg->has & (PP_BC_DISPLACEMENT | PP_BC_VELOCITY))) continue;
+    r->loaded[r->nloaded++] = g;
+    int moving = 0;
+    for (int a = 0; a < r->dim; ++a)
+      moving |= (reg->vel_comp[a] && reg->vel[a] != 0) || (reg->disp_comp[a] && reg->disp[a] != 0);
+    if (moving && r->main_load < 0) r->main_load = g;
+    for (pp_idx i = 0; i < r->n; ++i)
+      if (r->p->regions[i] >> g & 1u)
+        for (int a = 0; a < r->dim; ++a)
+          if (reg->comp[a]) r->presc[(size_t)i * r->dim + a] = 1;
+  }
+  if (r->main_load < 0 && r->nloaded > 0) r->main_load = r->loaded[0];
+  PP_CALL(setup_q(r));
+  PP_CALL(setup_loads(r));
+  /* unbreakable zones */
+  if (r->solid->state) {
+    uint8_t *mask = (uint8_t *)r->work;
+    for (int g = 0; g < s->nregions; ++g) {
+      if (s->regions[g].unbreakable <= 0) continue;
+      for (pp_idx i = 0; i < r->n; ++i) mask[i] = (uint8_t)(r->p->regions[i] >> g & 1u);
+      pp_solid_protect(r->solid, mask, s->regions[g].unbreakable);
+    }
+  }
+  r->s_cr = s->physics.fracture ? critical_stretch(r) : INFINITY;
+  r->total = s->mat.fracture.stretch == PP_STRETCH_TOTAL;
+  /* the tangent and its solver */
+  PP_CALL(pp_solid_pattern(r->solid, &r->pattern));
+  if (r->dyn) {
+    PP_CALL(pp_alloc(n, sizeof(int32_t), (void **)&r->diag_at, "diagonal positions"));
+    for (pp_idx i = 0; i < r->n; ++i)
+      for (int64_t e = r->pattern.ptr[i]; e < r->pattern.ptr[i + 1]; ++e)
+        if (r->pattern.col[e] == i) r->diag_at[i] = (int32_t)(e - r->pattern.ptr[i]);
+  }
+  pp_newton_problem prob = {r, r->dim, r->n, &r->pattern, cb_residual, cb_prepare, cb_tangent_row};
+  pp_newton_opts opts = {1e-8, 0.0, 20, 1, 40};
+  PP_CALL(pp_newton_create(&prob, r->presc, &opts, &r->nw));
+  int64_t pieces = 0;
+  r->res->held_points += update_support(r, &pieces);
+  PP_CHECK(pieces == 0, PP_ERR_INPUT,
+           "%s: %lld piece(s) of the body have no displacement constraint; add a boundary region "
+           "with displacement or velocity to each (or set physics.dynamics)",
+           s->path, (long long)pieces);
+  return 0;
+}
+
+int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_opts *opts,
+           pp_run_result *res) {
+  run R;
+  memset(&R, 0, sizeof R);
+  memset(res, 0, sizeof *res);
+  run *r = &R;
+  r->s = s;
+  r->m = m;
+  r->p = m->points;
+  r->b = m->bonds;
+  r->dim = s->dim;
+  r->n = m->points->n;
+  r->nd = (size_t)r->n * (size_t)r->dim;
+  r->res = res;
+  r->dt = s->time.step;
+  snprintf(r->dir, sizeof r->dir, "%s", dir);
+  const double w0 = pp_wtime();
+  double t = 0;
+  int rc = 0;
+  PP_TRY(rc, setup(r));
+  PP_TRY(rc, open_history(r));
+  {
+    double t0 = pp_wtime();
+    PP_TRY(rc, write_fields(r, 0.0));
+    res->wall_output += pp_wtime() - t0;
+  }
+  /* force scale for the convergence test: a strain of 1e-6 on one point's bonds */
+  const double fscale = 1e-6 * r->solid->kappa * pow(r->p->spacing, r->dim - 1);
+  double dt = s->time.step, last_report = pp_wtime();
+  int next_out = 0, cuts = 0;
+  int64_t step = 0;
+  const double tiny = 1e-9 * s->time.step;
+  while (t < s->time.end - tiny && (!opts || !opts->max_steps || step < opts->max_steps)) {
+    while (next_out < s->output.ntimes && s->output.times[next_out] <= t + tiny) ++next_out;
+    double target = fmin(t + dt, s->time.end);
+    if (next_out < s->output.ntimes && s->output.times[next_out] < target + tiny)
+      target = s->output.times[next_out];
+    double h = target - t;
+    memcpy(r->u_save, r->u, r->nd * sizeof(double));
+    if (r->dyn) {
+      if (h != r->dt) pp_newton_invalidate(r->nw);
+      r->dt = h;
+      memcpy(r->un, r->u, r->nd * sizeof(double));
+      memcpy(r->vn, r->v, r->nd * sizeof(double));
+      memcpy(r->an, r->a, r->nd * sizeof(double));
+    }
+    int its = 0, resolves = 0;
+    int64_t broken = 0;
+    int follow = cuts >= MAX_CUTS;
+    rc = try_step(r, target, fscale, follow, &its, &resolves, &broken);
+    res->newton_iterations += its;
+    if (rc < 0) {
+      /* undo and cut */
+      memcpy(r->u, r->u_save, r->nd * sizeof(double));
+      undo_breaks(r);
+      update_support(r, NULL);
+      if (cuts >= MAX_CUTS) {
+        rc = pp_error_trace(rc, __FILE__, __LINE__, __func__);
+        char msg[2048];
+        snprintf(msg, sizeof msg, "step %lld at t = %.6g s (dt = %.3g s) failed after %d cuts: %s",
+                 (long long)step + 1, target, h, cuts, pp_error_message());
+        rc = pp_error_set(rc, __FILE__, __LINE__, __func__, "%s", msg);
+        goto fail;
+      }
+      pp_error_clear();
+      dt = 0.5 * h;
+      ++cuts;
+      res->cuts++;
+      continue;
+    }
+    if (follow && resolves > MAX_RESOLVES) {
+      res->snapbacks++;
+      if (!opts || !opts->quiet)
+        fprintf(stderr, "periporo: snap-back at t = %.6g s: %d re-solves, %lld bonds broke\n",
+                target, resolves, (long long)broken);
+    }
+    if (r->dyn) { /* Newmark update of a, v */
+      for (size_t k = 0; k < r->nd; ++k) {
+        r->a[k] = 4.0 / (h * h) * (r->u[k] - r->un[k] - h * r->vn[k]) - r->an[k];
+        r->v[k] = r->vn[k] + 0.5 * h * (r->an[k] + r->a[k]);
+      }
+    }
+    /* accept */
+    t = target;
+    ++step;
+    res->steps = step;
+    res->resolves += resolves;
+    res->bonds_broken += broken;
+    pp_solid_damage(r->solid, r->zeta);
+    double dmax = 0;
+    for (pp_idx i = 0; i < r->n; ++i) dmax = fmax(dmax, r->zeta[i]);
+    res->damage_max = dmax;
+    PP_TRY(rc, write_history(r, step, t, h, its, resolves, broken, dmax, pp_wtime() - w0));
+    if (next_out < s->output.ntimes && fabs(s->output.times[next_out] - t) <= tiny) {
+      double t0 = pp_wtime();
+      PP_TRY(rc, write_fields(r, t));
+      res->wall_output += pp_wtime() - t0;
+      ++next_out;
+    }
+    if (cuts > 0) { /* grow back towards the scene's step */
+      dt = fmin(2 * dt, s->time.step);
+      if (dt >= s->time.step) cuts = 0;
+      else --cuts;
+    }
+    double now = pp_wtime();
+    if ((!opts || !opts->quiet) && now - last_report > 2.0) {
+      double eta = (now - w0) / t * (s->time.end - t);
+      fprintf(stderr, "periporo: t = %.6g s  step %lld  dt %.3g s  newton %d  broken %lld  "
+                      "damage %.3f  ETA %.0f s\n",
+              t, (long long)step, h, its, (long long)r->solid->nbroken, dmax, eta);
+      last_report = now;
+    }
+  }
+  res->t_end = t;
+fail:
+  if (r->nw) {
+    pp_newton_stats ns = pp_newton_get_stats(r->nw);
+    pp_chol_stats cs = pp_newton_chol_stats(r->nw);
+    res->assemblies = ns.assemblies;
+    res->factorisations = ns.factorisations;
+    res->pcg_solves = ns.pcg_solves;
+    res->pcg_iterations = ns.pcg_iterations;
+    res->wall_assembly = ns.t_assembly;
+    res->wall_factorise = ns.t_factorise;
+    res->wall_solve = ns.t_solve;
+    res->wall_residual = ns.t_residual;
+    res->nnz_matrix = cs.nnz_matrix;
+    res->nnz_factor = cs.nnz_factor;
+  }
+  res->t_end = t;
+  res->wall_total = pp_wtime() - w0;
+  run_free(r);
+  return rc;
+}
