@@ -39,6 +39,9 @@ struct pp_newton {
   int have_factor;   /* a factor exists (maybe of older values) */
   int factor_current;/* the factor is of K's current values */
   double dscale;     /* diagonal given to held rows */
+  double t_fact_last;   /* wall time of the last factorisation */
+  double t_direct_last; /* wall time of the last direct solve */
+  double pcg_extra;     /* CG time beyond one direct solve, since the last factorisation */
   double *F, *r, *du;
   pp_newton_stats st;
 };
@@ -264,21 +267,28 @@ static int factorise(pp_newton *nw) {
   PP_CALL(rc);
   nw->have_factor = 1;
   nw->factor_current = 1;
+  nw->t_fact_last = now() - t0;
+  nw->pcg_extra = 0;
   nw->st.factorisations++;
   return 0;
 }
 
-/* du = K⁻¹ r: direct with a current factor, else CG on a stale one, else refactorise. */
+/* du = K⁻¹ r: direct with a current factor, else CG on a stale one, else refactorise.
+ * CG on the stale factor is kept while the time it costs beyond one direct solve, summed
+ * since the last factorisation, stays below what that factorisation cost (the rent-or-buy
+ * rule: never more than twice the better of the two choices made in hindsight). */
 static int linear_solve(pp_newton *nw) {
-  double t0 = now();
   if (!nw->tangent_valid) PP_CALL(assemble(nw));
-  if (!nw->factor_current && nw->have_factor && nw->opts.reuse) {
+  double t0 = now();
+  if (!nw->factor_current && nw->have_factor && nw->opts.reuse &&
+      nw->pcg_extra < nw->t_fact_last) {
     int it = 0;
     double rel = 0;
     memset(nw->du, 0, (size_t)nw->ndof * sizeof(double));
     int rc = pp_chol_pcg(nw->chol, &nw->K, nw->r, nw->du, 1e-3 * nw->opts.rtol, nw->opts.pcg_maxit,
                          &it, &rel);
     nw->st.pcg_iterations += it;
+    nw->pcg_extra += fmax(0.0, now() - t0 - nw->t_direct_last);
     if (rc == 0) {
       nw->st.pcg_solves++;
       nw->st.t_solve += now() - t0;
@@ -286,10 +296,13 @@ static int linear_solve(pp_newton *nw) {
     }
     pp_error_clear(); /* the stale factor is too far off: refactorise */
   }
+  nw->st.t_solve += now() - t0; /* CG attempts and assembly above count as solve time */
   if (!nw->factor_current) PP_CALL(factorise(nw));
+  double t1 = now();
   PP_CALL(pp_chol_solve(nw->chol, nw->r, nw->du));
+  nw->t_direct_last = now() - t1;
   nw->st.direct_solves++;
-  nw->st.t_solve += now() - t0;
+  nw->st.t_solve += nw->t_direct_last;
   return 0;
 }
 

@@ -291,7 +291,11 @@ char *pp_scene_to_json(const pp_scene *s) {
   put_num(&b, "end", s->time.end);
   put(&b, ",");
   put_num(&b, "step", s->time.step);
-  put(&b, "},\"solver\":{\"coupling\":\"%s\"}", coupling[s->solver.coupling]);
+  put(&b, "},\"solver\":{\"coupling\":\"%s\",\"tolerance\":%.17g,\"max_iterations\":%d,"
+          "\"max_resolves\":%d,\"max_cuts\":%d,\"reuse_factor\":%s,\"pcg_max_iterations\":%d}",
+      coupling[s->solver.coupling], s->solver.tolerance, s->solver.max_iterations,
+      s->solver.max_resolves, s->solver.max_cuts, s->solver.reuse_factor ? "true" : "false",
+      s->solver.pcg_max_iterations);
   /* output: times resolved (default [time.end]), directory resolved (default results/<name>) */
   put(&b, ",\"output\":{\"times\":[");
   for (int i = 0; i < s->output.ntimes; ++i) put(&b, "%s%.17g", i ? "," : "", s->output.times[i]);

@@ -20,8 +20,6 @@
 #include "periporo/output.h"
 #include "periporo/solid.h"
 
-#define MAX_RESOLVES 50    /* re-solves per step before the step is cut */
-#define MAX_CUTS 10        /* halvings of a step before the cascade is followed to its end */
 #define CASCADE_CAP 100000 /* re-solves of a followed cascade */
 #define GRAVITY 9.81       /* m/s² (MODEL.md constants) */
 
@@ -37,7 +35,9 @@ typedef struct {
   pp_csr pattern;
   pp_newton *nw;
   uint8_t *presc; /* nd: prescribed component */
-  double *u, *u_save, *fext, *zeta, *work;
+  double *u, *u_save, *u_prev, *fext, *zeta, *work;
+  double h_prev; /* length of the last accepted step (0 before the first) */
+  double t_now;  /* time of the current accepted state */
   /* dynamics (Newmark, average acceleration) */
   int dyn;
   double dt;
@@ -346,6 +346,12 @@ static int try_step(run *r, double t, double fscale, int follow_cascade, int *it
   *its = *resolves = 0;
   *broken = 0;
   r->nundo = 0;
+  /* predictor: linear extrapolation of the last step (exact for a linear response under a
+   * steady load rate, so an elastic step then needs no linear solve at all) */
+  if (r->h_prev > 0 && !r->dyn) {
+    const double w = (t - r->t_now) / r->h_prev;
+    for (size_t k = 0; k < r->nd; ++k) r->u[k] += w * (r->u[k] - r->u_prev[k]);
+  }
   apply_prescribed(r, t);
   for (;;) {
     int rc = pp_newton_solve(r->nw, r->u, fscale);
@@ -356,7 +362,7 @@ static int try_step(run *r, double t, double fscale, int follow_cascade, int *it
     if (nb == 0) return 0;
     *broken += nb;
     r->res->held_points += update_support(r, NULL);
-    if (++*resolves > (follow_cascade ? CASCADE_CAP : MAX_RESOLVES))
+    if (++*resolves > (follow_cascade ? CASCADE_CAP : r->s->solver.max_resolves))
       return pp_error_set(PP_ERR_NUMERIC, __FILE__, __LINE__, __func__,
                           "bond breakage did not settle after %d re-solves", *resolves);
   }
@@ -371,6 +377,7 @@ static void run_free(run *r) {
   free(r->presc);
   free(r->u);
   free(r->u_save);
+  free(r->u_prev);
   free(r->fext);
   free(r->zeta);
   free(r->work);
@@ -402,6 +409,7 @@ static int setup(run *r) {
   PP_CALL(pp_alloc(nd, 1, (void **)&r->presc, "prescribed mask"));
   PP_CALL(pp_alloc(nd, sizeof(double), (void **)&r->u, "displacements"));
   PP_CALL(pp_alloc(nd, sizeof(double), (void **)&r->u_save, "displacements"));
+  PP_CALL(pp_alloc(nd, sizeof(double), (void **)&r->u_prev, "displacements"));
   PP_CALL(pp_alloc(nd, sizeof(double), (void **)&r->fext, "loads"));
   PP_CALL(pp_alloc(n, sizeof(double), (void **)&r->zeta, "damage"));
   PP_CALL(pp_alloc(5 * n + 8, sizeof(double), (void **)&r->work, "scratch"));
@@ -451,7 +459,8 @@ static int setup(run *r) {
         if (r->pattern.col[e] == i) r->diag_at[i] = (int32_t)(e - r->pattern.ptr[i]);
   }
   pp_newton_problem prob = {r, r->dim, r->n, &r->pattern, cb_residual, cb_prepare, cb_tangent_row};
-  pp_newton_opts opts = {1e-8, 0.0, 20, 1, 40};
+  pp_newton_opts opts = {s->solver.tolerance, 0.0, s->solver.max_iterations,
+                         s->solver.reuse_factor, s->solver.pcg_max_iterations};
   PP_CALL(pp_newton_create(&prob, r->presc, &opts, &r->nw));
   int64_t pieces = 0;
   r->res->held_points += update_support(r, &pieces);
@@ -510,7 +519,7 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
     }
     int its = 0, resolves = 0;
     int64_t broken = 0;
-    int follow = cuts >= MAX_CUTS;
+    int follow = cuts >= s->solver.max_cuts;
     rc = try_step(r, target, fscale, follow, &its, &resolves, &broken);
     res->newton_iterations += its;
     if (rc < 0) {
@@ -518,7 +527,7 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
       memcpy(r->u, r->u_save, r->nd * sizeof(double));
       undo_breaks(r);
       update_support(r, NULL);
-      if (cuts >= MAX_CUTS) {
+      if (cuts >= s->solver.max_cuts) {
         rc = pp_error_trace(rc, __FILE__, __LINE__, __func__);
         char msg[2048];
         snprintf(msg, sizeof msg, "step %lld at t = %.6g s (dt = %.3g s) failed after %d cuts: %s",
@@ -532,7 +541,7 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
       res->cuts++;
       continue;
     }
-    if (follow && resolves > MAX_RESOLVES) {
+    if (follow && resolves > s->solver.max_resolves) {
       res->snapbacks++;
       if (!opts || !opts->quiet)
         fprintf(stderr, "periporo: snap-back at t = %.6g s: %d re-solves, %lld bonds broke\n",
@@ -545,7 +554,10 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
       }
     }
     /* accept */
+    memcpy(r->u_prev, r->u_save, r->nd * sizeof(double));
+    r->h_prev = resolves == 0 ? h : 0.0; /* after breakage the old rate is no guide */
     t = target;
+    r->t_now = t;
     ++step;
     res->steps = step;
     res->resolves += resolves;

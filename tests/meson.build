@@ -12,6 +12,7 @@ quick_tests = [
   't301-csr-predict',
   't302-cholesky',
   't401-solid-lps',
+  't402-solid-elastic',
 ]
 
 foreach t : quick_tests
@@ -20,7 +21,7 @@ foreach t : quick_tests
 endforeach
 
 # End to end through the executable.
-foreach t : ['t901-cli']
+foreach t : ['t901-cli', 't902-run-threads']
   exe = executable(t, t + '.c', dependencies: periporo_dep)
   test(t, exe, args: [periporo_exe], suite: 'quick', workdir: meson.current_source_dir(),
        timeout: 300)

@@ -142,6 +142,31 @@ int main(int argc, char **argv) {
   CHECK_EQ(json_int("bonds"), b1);
   CHECK_EQ(json_int("nnz_mechanics"), n1);
 
+  /* the README's scene reference lists every key the program knows */
+  CHECK_EQ(run("keys%s", ""), 0);
+  {
+    static char readme[1 << 17];
+    FILE *f = fopen("../README.md", "r");
+    size_t n = f ? fread(readme, 1, sizeof readme - 1, f) : 0;
+    readme[n] = '\0';
+    if (f) fclose(f);
+    int missing = 0, keys = 0;
+    for (char *line = strtok(out, "\n"); line; line = strtok(NULL, "\n")) {
+      if (strncmp(line, "| `", 3) != 0) continue;
+      char *end = strchr(line + 3, '`');
+      if (!end) continue;
+      char key[256];
+      snprintf(key, sizeof key, "| `%.*s` |", (int)(end - line - 3), line + 3);
+      ++keys;
+      if (!strstr(readme, key)) {
+        fprintf(stderr, "README lacks %s\n", key);
+        ++missing;
+      }
+    }
+    CHECK(keys > 50, "periporo keys listed only %d keys", keys);
+    CHECK_EQ(missing, 0);
+  }
+
   snprintf(args, sizeof args, "rm -rf %s", dir);
   if (system(args) != 0) fprintf(stderr, "could not remove %s\n", dir);
   return check_status("t901-cli");

@@ -172,7 +172,13 @@ typedef struct pp_scene {
   } time;
 
   struct {
-    pp_coupling coupling; /**< default fixed_stress */
+    pp_coupling coupling;   /**< default fixed_stress */
+    double tolerance;       /**< Newton relative residual tolerance, default 1e-8 */
+    int max_iterations;     /**< Newton iterations per solve, default 20 */
+    int max_resolves;       /**< re-solves after breakage per step, default 50 */
+    int max_cuts;           /**< step halvings, default 10 */
+    bool reuse_factor;      /**< CG on the stale factor after breakage, default true */
+    int pcg_max_iterations; /**< CG iterations before refactorising, default 40 */
   } solver;
 
   struct {

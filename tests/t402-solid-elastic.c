@@ -1,0 +1,237 @@
+/*
+ * t402-solid-elastic — elastic bars against closed forms, solved by Newton on CHOLMOD.
+ *
+ * A bar 3W long, of width W (2D plane strain) or square section W × W (3D), is pulled by
+ * prescribing the axial displacement of its end layers (thickness δ; the lateral components
+ * free, one point holding the rigid motions).  In the middle third, away from the lateral
+ * surfaces by δ, the axial and lateral strains are fitted; the reaction on the moving end
+ * gives the mean stress σ = P / A (points whose family is complete, at least δ from the
+ * lateral surfaces, enter the fit).  Closed form: uniaxial stress, ε_xx = σ / E, ε_yy = −ν ε_xx,
+ * with E and ν of the lattice's effective stiffness, computed here from an interior point's
+ * family: W(ε) = κ/2 (tr ε)² + α/(2m) Σ_j β V_j x_j² (n_j·ε_dev·n_j)² (MODEL.md: at fixed
+ * horizon ratio the lattice family is anisotropic, and that does not shrink with Δ).
+ *
+ * The discrete bar departs from the closed form near its lateral surfaces (the skin of width
+ * δ where families are cut; measured here it carries more than its share, so the interior
+ * strain is lower), an error O(δ/W) = O(Δ) at fixed horizon ratio: measured 11.9, 6.0,
+ * 3.0 % in 2D (W = 10, 20, 40 Δ) and 19.9, 14.2, 11.1 % in 3D (W = 8, 11, 14 Δ), order 1.0.  The test
+ * runs three spacings and asserts that the errors in E fall monotonically at an observed order
+ * between 0.5 and 2 and stay below 12 % (2D) / 20 % (3D) at the finest spacing; ν is checked
+ * at the finest spacing to 0.05 absolute.  It prints the rate and the anisotropy of E_eff
+ * against the isotropic E of the same K and μ.
+ */
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "periporo/bonds.h"
+#include "periporo/cells.h"
+#include "periporo/newton.h"
+#include "periporo/points.h"
+#include "periporo/solid.h"
+
+typedef struct {
+  pp_solid *s;
+  const pp_points *p;
+  pp_csr pat;
+} ctx;
+
+static void residual(void *c, const double *u, double *F) {
+  ctx *x = c;
+  pp_solid_force(x->s, u, F);
+  for (pp_idx i = 0; i < x->p->n; ++i)
+    for (int a = 0; a < x->p->dim; ++a) F[(size_t)i * x->p->dim + a] *= x->p->vol[i];
+}
+static void prepare(void *c) { pp_solid_prepare_tangent(((ctx *)c)->s); }
+static void trow(void *c, pp_idx i, int32_t *pos, double *blocks) {
+  ctx *x = c;
+  pp_solid_tangent_row(x->s, &x->pat, i, 1, pos, blocks);
+}
+
+/* Effective E and ν (uniaxial stress along x) from the family of point i. */
+static void effective(const pp_solid *s, pp_idx i, double *E, double *nu) {
+  const pp_points *p = s->p;
+  const pp_bonds *b = s->b;
+  const int dim = s->dim;
+  const int nv = dim == 2 ? 3 : 6; /* Voigt: xx yy (zz) ; shears */
+  static const int vi[6][2] = {{0, 0}, {1, 1}, {2, 2}, {1, 2}, {0, 2}, {0, 1}};
+  static const int vi2[3][2] = {{0, 0}, {1, 1}, {0, 1}};
+  double C[6][6] = {{0}};
+  /* W of a strain given in Voigt form (engineering shears) */
+  double unitW[6], pairW[6][6];
+  for (int pass = 0; pass < 2; ++pass)
+    for (int A = 0; A < nv; ++A)
+      for (int B = pass ? A + 1 : A; B < (pass ? nv : A + 1); ++B) {
+        double eps[3][3] = {{0}};
+        for (int q = 0; q < (A == B ? 1 : 2); ++q) {
+          int K = q ? B : A;
+          int r = dim == 2 ? vi2[K][0] : vi[K][0], c = dim == 2 ? vi2[K][1] : vi[K][1];
+          double v = (r == c) ? 1.0 : 0.5;
+          eps[r][c] += v;
+          if (r != c) eps[c][r] += v;
+        }
+        double tr = 0;
+        for (int d = 0; d < dim; ++d) tr += eps[d][d];
+        double dev[3][3];
+        for (int r = 0; r < 3; ++r)
+          for (int c = 0; c < 3; ++c) dev[r][c] = eps[r][c] - (r == c && r < dim ? tr / dim : 0);
+        double w = 0.5 * s->kappa * tr * tr, acc = 0;
+        for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+          pp_idx j = b->j[k];
+          double n[3] = {0, 0, 0}, x2 = 0;
+          for (int d = 0; d < dim; ++d) n[d] = p->x[d][j] - p->x[d][i], x2 += n[d] * n[d];
+          double x = sqrt(x2), q = 0;
+          for (int r = 0; r < dim; ++r)
+            for (int c = 0; c < dim; ++c) q += n[r] / x * dev[r][c] * n[c] / x;
+          acc += pp_bond_vfrac(b, k) * p->vol[j] * x2 * q * q;
+        }
+        w += 0.5 * s->alpha / s->m[i] * acc;
+        if (!pass) unitW[A] = w;
+        else pairW[A][B] = w;
+      }
+  for (int A = 0; A < nv; ++A) C[A][A] = 2 * unitW[A];
+  for (int A = 0; A < nv; ++A)
+    for (int B = A + 1; B < nv; ++B) C[A][B] = C[B][A] = pairW[A][B] - unitW[A] - unitW[B];
+  /* uniaxial stress along x: solve C ε = e_x σ for the normal block (shears decouple on a
+   * cubic lattice); S11 = ε_xx / σ, ν = −ε_yy / ε_xx */
+  int nn = dim; /* normal components */
+  double M[3][4];
+  for (int r = 0; r < nn; ++r) {
+    for (int c = 0; c < nn; ++c) M[r][c] = C[r][c];
+    M[r][nn] = r == 0 ? 1.0 : 0.0;
+  }
+  for (int c = 0; c < nn; ++c) /* Gauss elimination, small and well conditioned */
+    for (int r = c + 1; r < nn; ++r) {
+      double f = M[r][c] / M[c][c];
+      for (int k = c; k <= nn; ++k) M[r][k] -= f * M[c][k];
+    }
+  double e[3];
+  for (int r = nn - 1; r >= 0; --r) {
+    double v = M[r][nn];
+    for (int k = r + 1; k < nn; ++k) v -= M[r][k] * e[k];
+    e[r] = v / M[r][r];
+  }
+  *E = 1.0 / e[0];
+  *nu = -e[1] / e[0];
+}
+
+typedef struct {
+  double E_meas, nu_meas, E_eff, nu_eff;
+} result;
+
+static result bar(int dim, int nw) {
+  result res = {0, 0, 0, 0};
+  const double Wd = 0.02, h = Wd / nw, delta = 3.05 * h, L = 3 * Wd;
+  pp_idx ns[3] = {3 * nw, nw, nw};
+  pp_points *p = NULL;
+  pp_cells *cl = NULL;
+  pp_bonds *b = NULL;
+  ctx c;
+  memset(&c, 0, sizeof c);
+  pp_newton *nwt = NULL;
+  CHECK(pp_points_block(dim, ns, h, &p) == 0, "block");
+  CHECK(pp_cells_renumber(p, delta, &cl) == 0, "cells");
+  CHECK(pp_bonds_build(p, cl, delta, PP_PARTIAL_NONE, NULL, 0, &b) == 0, "bonds");
+  CHECK(pp_solid_create(p, b, 2.2e6, 1.67e6, 0, &c.s) == 0, "solid");
+  if (!c.s) goto done;
+  c.p = p;
+  pp_solid_set_q(c.s, NULL);
+  CHECK(pp_solid_pattern(c.s, &c.pat) == 0, "pattern");
+  const size_t nd = (size_t)p->n * dim;
+  uint8_t *presc = calloc(nd, 1);
+  double *u = calloc(nd, sizeof *u);
+  const double U = 1e-5; /* m: a mean strain of 1.7e-4 */
+  pp_idx anchor = -1;
+  double best = 1e9;
+  for (pp_idx i = 0; i < p->n; ++i) {
+    double x = p->x[0][i];
+    if (x < delta) {
+      presc[(size_t)i * dim] = 1;
+      double dist = fabs(p->x[1][i] - Wd / 2) + (dim == 3 ? fabs(p->x[2][i] - Wd / 2) : 0);
+      if (dist < best) best = dist, anchor = i;
+    } else if (x > L - delta) {
+      presc[(size_t)i * dim] = 1;
+      u[(size_t)i * dim] = U;
+    }
+  }
+  for (int a = 1; a < dim; ++a) presc[(size_t)anchor * dim + a] = 1;
+  if (dim == 3) { /* the rotation about x: hold z of a second end point beside the anchor */
+    for (pp_idx i = 0; i < p->n; ++i)
+      if (p->x[0][i] < delta && fabs(p->x[2][i] - p->x[2][anchor]) < 1e-9 &&
+          fabs(p->x[1][i] - p->x[1][anchor] - h) < 1e-9)
+        presc[(size_t)i * dim + 2] = 1;
+  }
+  pp_newton_problem prob = {&c, dim, p->n, &c.pat, residual, prepare, trow};
+  pp_newton_opts o = {1e-10, 0, 10, 0, 40};
+  CHECK(pp_newton_create(&prob, presc, &o, &nwt) == 0, "newton");
+  if (!nwt) goto done2;
+  int rc = pp_newton_solve(nwt, u, 1e-9);
+  CHECK(rc == 0, "newton failed: %s", pp_error_message());
+  /* reaction on the moving end, interior strain fit */
+  const double *F = pp_newton_last_residual(nwt);
+  double P = 0;
+  for (pp_idx i = 0; i < p->n; ++i)
+    if (p->x[0][i] > L - delta) P -= F[(size_t)i * dim];
+  double A = dim == 2 ? Wd : Wd * Wd;
+  double sxx = 0, sx = 0, sux = 0, sxux = 0, syy = 0, sy = 0, suy = 0, syuy = 0, cnt = 0;
+  pp_idx centre = -1;
+  double cbest = 1e9;
+  for (pp_idx i = 0; i < p->n; ++i) {
+    double x = p->x[0][i];
+    int in = x > L / 3 && x < 2 * L / 3;
+    for (int d = 1; d < dim; ++d) in &= p->x[d][i] > delta && p->x[d][i] < Wd - delta;
+    if (!in) continue;
+    double y = p->x[1][i], ux = u[(size_t)i * dim], uy = u[(size_t)i * dim + 1];
+    sx += x, sxx += x * x, sux += ux, sxux += x * ux;
+    sy += y, syy += y * y, suy += uy, syuy += y * uy;
+    cnt += 1;
+    double dc = fabs(x - L / 2) + fabs(y - Wd / 2) + (dim == 3 ? fabs(p->x[2][i] - Wd / 2) : 0);
+    if (dc < cbest) cbest = dc, centre = i;
+  }
+  CHECK(cnt > 10, "too few interior points (%g)", cnt);
+  double exx = (cnt * sxux - sx * sux) / (cnt * sxx - sx * sx);
+  double eyy = (cnt * syuy - sy * suy) / (cnt * syy - sy * sy);
+  res.E_meas = P / A / exx;
+  res.nu_meas = -eyy / exx;
+  effective(c.s, centre, &res.E_eff, &res.nu_eff);
+  pp_newton_destroy(&nwt);
+done2:
+  free(presc);
+  free(u);
+done:
+  pp_csr_free(&c.pat);
+  pp_solid_destroy(&c.s);
+  pp_bonds_destroy(&b);
+  pp_cells_destroy(&cl);
+  pp_points_destroy(&p);
+  return res;
+}
+
+static void convergence(int dim, const int *nws, double tol_finest) {
+  double err[3];
+  result r[3];
+  for (int k = 0; k < 3; ++k) {
+    r[k] = bar(dim, nws[k]);
+    err[k] = fabs(r[k].E_meas - r[k].E_eff) / r[k].E_eff;
+    printf("%dD bar, W = %2d spacings: E = %.5g Pa (effective %.5g, error %.2f %%), nu = %.4f "
+           "(effective %.4f)\n",
+           dim, nws[k], r[k].E_meas, r[k].E_eff, 100 * err[k], r[k].nu_meas, r[k].nu_eff);
+  }
+  double order = log(err[1] / err[2]) / log((double)nws[2] / nws[1]);
+  const double K = 2.2e6, mu = 1.67e6;
+  double Eiso = dim == 3 ? 9 * K * mu / (3 * K + mu)
+                         : 4 * mu * (K + mu / 3) / (K + mu / 3 + mu); /* plane strain: 4μ(λ+μ)/(λ+2μ) */
+  printf("%dD: observed order %.2f; lattice anisotropy E_eff / E_isotropic = %.4f\n", dim, order,
+         r[2].E_eff / Eiso);
+  CHECK(err[0] > err[1] && err[1] > err[2], "errors do not fall: %g %g %g", err[0], err[1], err[2]);
+  CHECK(order > 0.5 && order < 2.0, "observed order %g", order);
+  CHECK(err[2] < tol_finest, "finest error %g", err[2]);
+  CHECK(fabs(r[2].nu_meas - r[2].nu_eff) < 0.05, "nu %g vs %g", r[2].nu_meas, r[2].nu_eff);
+}
+
+int main(void) {
+  const int n2[3] = {10, 20, 40}, n3[3] = {8, 11, 14};
+  convergence(2, n2, 0.12);
+  convergence(3, n3, 0.20);
+  return check_status("t402-solid-elastic");
+}
