@@ -5,10 +5,15 @@
 // Cases:
 //   neighbours/bar3d    cell list + bond build of the paper's 3D bar (22,500 points)
 //   neighbours/block1m  the same for a 100^3 lattice block (10^6 points, ~118 M bonds)
+//   lps_residual/bar3d  one LPS force evaluation (dilatation + force passes) on the bar
+//   lps_tangent/bar3d   the tangent's point blocks of every row (upper part) of the bar
+//   mech_solve/oblique2d assembly + factorisation + solve of the dry wing-crack specimen
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 extern "C" {
 #include "periporo/bonds.h"
@@ -16,7 +21,9 @@ extern "C" {
 #include "periporo/error.h"
 #include "periporo/model.h"
 #include "periporo/points.h"
+#include "periporo/newton.h"
 #include "periporo/scene.h"
+#include "periporo/solid.h"
 #include "pp_config.h"
 }
 
@@ -91,8 +98,145 @@ void BM_neighbours_block1m(benchmark::State &state) {
   pp_points_destroy(&p);
 }
 
+// The bar's model and solid, built once per process.
+struct bar_model {
+  pp_scene *s = nullptr;
+  pp_model *m = nullptr;
+  pp_solid *solid = nullptr;
+  bool ok = false;
+  explicit bar_model(const char *scene) {
+    std::string path = std::string(PP_INPUTS_DIR) + "/" + scene;
+    ok = pp_scene_load(path.c_str(), nullptr, 0, &s) == 0 && pp_model_build(s, 0, &m) == 0 &&
+         pp_solid_create(m->points, m->bonds, s->mat.bulk_modulus, s->mat.shear_modulus, 1,
+                         &solid) == 0;
+    if (ok) pp_solid_set_q(solid, nullptr);
+  }
+  ~bar_model() {
+    pp_solid_destroy(&solid);
+    pp_model_destroy(&m);
+    pp_scene_destroy(&s);
+  }
+};
+
+void BM_lps_residual_bar3d(benchmark::State &state) {
+  bar_model bm("desiccation_bar_3d.yaml");
+  if (!bm.ok) {
+    state.SkipWithError(pp_error_message());
+    return;
+  }
+  const pp_points *p = bm.m->points;
+  std::vector<double> u(static_cast<size_t>(p->n) * 3), f(u.size());
+  for (size_t k = 0; k < u.size(); ++k) u[k] = 1e-6 * static_cast<double>((k * 7919) % 1000) / 1000.0;
+  for (auto _ : state) {
+    pp_solid_force(bm.solid, u.data(), f.data());
+    benchmark::DoNotOptimize(f.data());
+  }
+  const double nb = static_cast<double>(bm.m->bonds->nbonds);
+  // streamed per bond and pass: partner (4 B), length class (1 B), state (1 B)
+  const double bytes = 2.0 * nb * 6.0 + static_cast<double>(p->n) * (2 * 24 + 6 * 8);
+  state.counters["bonds"] = nb;
+  state.counters["bonds_per_s"] = benchmark::Counter(nb, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["bonds_per_s_per_thread"] =
+      benchmark::Counter(nb / threads(), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["stream_bytes_per_s"] =
+      benchmark::Counter(bytes, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["threads"] = threads();
+}
+
+void BM_lps_tangent_bar3d(benchmark::State &state) {
+  bar_model bm("desiccation_bar_3d.yaml");
+  pp_csr pat{};
+  if (!bm.ok || pp_solid_pattern(bm.solid, &pat)) {
+    state.SkipWithError(pp_error_message());
+    return;
+  }
+  const pp_idx n = bm.m->points->n;
+  int64_t maxrow = 0;
+  for (pp_idx i = 0; i < n; ++i) maxrow = std::max<int64_t>(maxrow, pat.ptr[i + 1] - pat.ptr[i]);
+  for (auto _ : state) {
+    pp_solid_prepare_tangent(bm.solid);
+#pragma omp parallel
+    {
+      std::vector<int32_t> pos(static_cast<size_t>(n), -1);
+      std::vector<double> blocks(static_cast<size_t>(maxrow) * 9);
+#pragma omp for schedule(dynamic, 64)
+      for (pp_idx i = 0; i < n; ++i) pp_solid_tangent_row(bm.solid, &pat, i, 1, pos.data(), blocks.data());
+    }
+  }
+  state.counters["pattern_nnz_blocks"] = static_cast<double>(pat.nnz);
+  state.counters["rows_per_s"] = benchmark::Counter(n, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["threads"] = threads();
+  pp_csr_free(&pat);
+}
+
+// Newton callbacks over the solid alone (no loads: residual = V f).
+struct solid_ctx {
+  pp_solid *s;
+  const pp_points *p;
+  pp_csr pat;
+};
+void cb_res(void *c, const double *u, double *F) {
+  auto *x = static_cast<solid_ctx *>(c);
+  pp_solid_force(x->s, u, F);
+  for (pp_idx i = 0; i < x->p->n; ++i)
+    for (int a = 0; a < x->p->dim; ++a) F[static_cast<size_t>(i) * x->p->dim + a] *= x->p->vol[i];
+}
+void cb_prep(void *c) { pp_solid_prepare_tangent(static_cast<solid_ctx *>(c)->s); }
+void cb_row(void *c, pp_idx i, int32_t *pos, double *blocks) {
+  auto *x = static_cast<solid_ctx *>(c);
+  pp_solid_tangent_row(x->s, &x->pat, i, 1, pos, blocks);
+}
+
+void BM_mech_solve_oblique2d(benchmark::State &state) {
+  bar_model bm("oblique_crack_2d.yaml");
+  solid_ctx c{bm.solid, bm.ok ? bm.m->points : nullptr, {}};
+  if (!bm.ok || pp_solid_pattern(bm.solid, &c.pat)) {
+    state.SkipWithError(pp_error_message());
+    return;
+  }
+  const pp_points *p = bm.m->points;
+  const size_t nd = static_cast<size_t>(p->n) * 2;
+  std::vector<uint8_t> presc(nd, 0);
+  std::vector<double> u(nd, 0.0);
+  for (pp_idx i = 0; i < p->n; ++i) {  // pull the two corners apart by 30 µm
+    bool lo = p->x[0][i] < 5e-3 && p->x[1][i] < 5e-3;
+    bool hi = p->x[0][i] > 0.136 && p->x[1][i] > 0.136;
+    if (lo || hi)
+      for (int a = 0; a < 2; ++a) presc[static_cast<size_t>(i) * 2 + a] = 1, u[static_cast<size_t>(i) * 2 + a] = hi ? 3e-5 : -3e-5;
+  }
+  pp_newton_problem prob{&c, 2, p->n, &c.pat, cb_res, cb_prep, cb_row};
+  pp_newton_opts o{1e-8, 0, 5, 0, 40};
+  pp_newton *nw = nullptr;
+  if (pp_newton_create(&prob, presc.data(), &o, &nw)) {
+    state.SkipWithError(pp_error_message());
+    pp_csr_free(&c.pat);
+    return;
+  }
+  std::vector<double> u0 = u;
+  for (auto _ : state) {
+    u = u0;
+    pp_newton_invalidate(nw);
+    if (pp_newton_solve(nw, u.data(), 1.0)) state.SkipWithError(pp_error_message());
+  }
+  pp_newton_stats st = pp_newton_get_stats(nw);
+  pp_chol_stats cs = pp_newton_chol_stats(nw);
+  const double it = static_cast<double>(st.factorisations > 0 ? st.factorisations : 1);
+  state.counters["nnz_matrix"] = static_cast<double>(cs.nnz_matrix);
+  state.counters["nnz_factor"] = static_cast<double>(cs.nnz_factor);
+  state.counters["assembly_s"] = st.t_assembly / it;
+  state.counters["factorise_s"] = st.t_factorise / it;
+  state.counters["solve_s"] = st.t_solve / static_cast<double>(st.direct_solves > 0 ? st.direct_solves : 1);
+  state.counters["factor_GFlop_per_s"] = cs.flops_factor * it / st.t_factorise * 1e-9;
+  state.counters["threads"] = threads();
+  pp_newton_destroy(&nw);
+  pp_csr_free(&c.pat);
+}
+
 }  // namespace
 
+BENCHMARK(BM_lps_residual_bar3d)->Name("lps_residual/bar3d")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_lps_tangent_bar3d)->Name("lps_tangent/bar3d")->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+BENCHMARK(BM_mech_solve_oblique2d)->Name("mech_solve/oblique2d")->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 BENCHMARK(BM_neighbours_bar3d)->Name("neighbours/bar3d")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_neighbours_block1m)
     ->Name("neighbours/block1m")

@@ -428,3 +428,73 @@ int64_t pp_solid_intact(const pp_solid *s, pp_idx i) {
   for (int64_t k = s->b->ptr[i]; k < s->b->ptr[i + 1]; ++k) c += intact(s, k);
   return c;
 }
+
+/* C from W at unit strains and pairs of them (W is quadratic), then the normal block solved
+ * for uniaxial stress (shears decouple on a cubic lattice). */
+void pp_solid_uniaxial_moduli(const pp_solid *s, pp_idx i, double *E, double *nu) {
+  const pp_points *p = s->p;
+  const pp_bonds *b = s->b;
+  const int dim = s->dim;
+  const int nv = dim == 2 ? 3 : 6; /* Voigt: xx yy (zz) ; shears */
+  static const int vi[6][2] = {{0, 0}, {1, 1}, {2, 2}, {1, 2}, {0, 2}, {0, 1}};
+  static const int vi2[3][2] = {{0, 0}, {1, 1}, {0, 1}};
+  double C[6][6] = {{0}};
+  /* W of a strain given in Voigt form (engineering shears) */
+  double unitW[6], pairW[6][6];
+  for (int pass = 0; pass < 2; ++pass)
+    for (int A = 0; A < nv; ++A)
+      for (int B = pass ? A + 1 : A; B < (pass ? nv : A + 1); ++B) {
+        double eps[3][3] = {{0}};
+        for (int q = 0; q < (A == B ? 1 : 2); ++q) {
+          int K = q ? B : A;
+          int r = dim == 2 ? vi2[K][0] : vi[K][0], c = dim == 2 ? vi2[K][1] : vi[K][1];
+          double v = (r == c) ? 1.0 : 0.5;
+          eps[r][c] += v;
+          if (r != c) eps[c][r] += v;
+        }
+        double tr = 0;
+        for (int d = 0; d < dim; ++d) tr += eps[d][d];
+        double dev[3][3];
+        for (int r = 0; r < 3; ++r)
+          for (int c = 0; c < 3; ++c) dev[r][c] = eps[r][c] - (r == c && r < dim ? tr / dim : 0);
+        double w = 0.5 * s->kappa * tr * tr, acc = 0;
+        for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+          if (!intact(s, k)) continue;
+          pp_idx j = b->j[k];
+          double n[3] = {0, 0, 0}, x2 = 0;
+          for (int d = 0; d < dim; ++d) n[d] = p->x[d][j] - p->x[d][i], x2 += n[d] * n[d];
+          double x = sqrt(x2), q = 0;
+          for (int r = 0; r < dim; ++r)
+            for (int c = 0; c < dim; ++c) q += n[r] / x * dev[r][c] * n[c] / x;
+          acc += pp_bond_vfrac(b, k) * p->vol[j] * x2 * q * q;
+        }
+        w += 0.5 * s->alpha / s->m[i] * acc;
+        if (!pass) unitW[A] = w;
+        else pairW[A][B] = w;
+      }
+  for (int A = 0; A < nv; ++A) C[A][A] = 2 * unitW[A];
+  for (int A = 0; A < nv; ++A)
+    for (int B = A + 1; B < nv; ++B) C[A][B] = C[B][A] = pairW[A][B] - unitW[A] - unitW[B];
+  /* uniaxial stress along x: solve C ε = e_x σ for the normal block (shears decouple on a
+   * cubic lattice); S11 = ε_xx / σ, ν = −ε_yy / ε_xx */
+  int nn = dim; /* normal components */
+  double M[3][4];
+  for (int r = 0; r < nn; ++r) {
+    for (int c = 0; c < nn; ++c) M[r][c] = C[r][c];
+    M[r][nn] = r == 0 ? 1.0 : 0.0;
+  }
+  for (int c = 0; c < nn; ++c) /* Gauss elimination, small and well conditioned */
+    for (int r = c + 1; r < nn; ++r) {
+      double f = M[r][c] / M[c][c];
+      for (int k = c; k <= nn; ++k) M[r][k] -= f * M[c][k];
+    }
+  double e[3];
+  for (int r = nn - 1; r >= 0; --r) {
+    double v = M[r][nn];
+    for (int k = r + 1; k < nn; ++k) v -= M[r][k] * e[k];
+    e[r] = v / M[r][r];
+  }
+  *E = 1.0 / e[0];
+  *nu = -e[1] / e[0];
+}
+

@@ -35,7 +35,7 @@ typedef struct {
   pp_csr pattern;
   pp_newton *nw;
   uint8_t *presc; /* nd: prescribed component */
-  double *u, *u_save, *u_prev, *fext, *zeta, *work;
+  double *u, *u_save, *u_prev, *fext, *traction_force, *zeta, *work;
   double h_prev; /* length of the last accepted step (0 before the first) */
   double t_now;  /* time of the current accepted state */
   /* dynamics (Newmark, average acceleration) */
@@ -153,7 +153,10 @@ static int setup_loads(run *r) {
     const double area = pow(h, r->dim - 1); /* face area per point of the outer layer */
     for (pp_idx i = 0; i < r->n; ++i)
       if (r->p->regions[i] >> g & 1u)
-        for (int a = 0; a < r->dim; ++a) r->fext[(size_t)i * r->dim + a] += reg->traction[a] * area;
+        for (int a = 0; a < r->dim; ++a) {
+          r->fext[(size_t)i * r->dim + a] += reg->traction[a] * area;
+          r->traction_force[(size_t)i * r->dim + a] += reg->traction[a] * area;
+        }
   }
   return 0;
 }
@@ -266,7 +269,8 @@ static int open_history(run *r) {
   return 0;
 }
 
-/* Reaction (force the support exerts, N) and mean prescribed displacement of region g. */
+/* Force the region's condition exerts on the body (N; a support's reaction, or the applied
+ * traction force) and the region's mean displacement. */
 static void region_reaction(const run *r, int g, double *react, double *disp) {
   const double *F = pp_newton_last_residual(r->nw);
   int64_t cnt = 0;
@@ -277,6 +281,7 @@ static void region_reaction(const run *r, int g, double *react, double *disp) {
     for (int a = 0; a < r->dim; ++a) {
       size_t k = (size_t)i * r->dim + a;
       if (r->presc[k]) react[a] -= F[k];
+      else if (r->s->regions[g].has & PP_BC_TRACTION) react[a] += r->traction_force[k];
       disp[a] += r->u[k];
     }
   }
@@ -379,6 +384,7 @@ static void run_free(run *r) {
   free(r->u_save);
   free(r->u_prev);
   free(r->fext);
+  free(r->traction_force);
   free(r->zeta);
   free(r->work);
   free(r->mass);
@@ -411,6 +417,7 @@ static int setup(run *r) {
   PP_CALL(pp_alloc(nd, sizeof(double), (void **)&r->u_save, "displacements"));
   PP_CALL(pp_alloc(nd, sizeof(double), (void **)&r->u_prev, "displacements"));
   PP_CALL(pp_alloc(nd, sizeof(double), (void **)&r->fext, "loads"));
+  PP_CALL(pp_alloc(nd, sizeof(double), (void **)&r->traction_force, "loads"));
   PP_CALL(pp_alloc(n, sizeof(double), (void **)&r->zeta, "damage"));
   PP_CALL(pp_alloc(5 * n + 8, sizeof(double), (void **)&r->work, "scratch"));
   PP_CALL(pp_alloc(PP_MAX_TIMES + 2, sizeof(double), (void **)&r->out_t, "output times"));
@@ -425,11 +432,12 @@ static int setup(run *r) {
   r->main_load = -1;
   for (int g = 0; g < s->nregions; ++g) {
     const pp_region_def *reg = &s->regions[g];
-    if (!(reg->has & (PP_BC_DISPLACEMENT | PP_BC_VELOCITY))) continue;
+    if (!(reg->has & (PP_BC_DISPLACEMENT | PP_BC_VELOCITY | PP_BC_TRACTION))) continue;
     r->loaded[r->nloaded++] = g;
     int moving = 0;
     for (int a = 0; a < r->dim; ++a)
-      moving |= (reg->vel_comp[a] && reg->vel[a] != 0) || (reg->disp_comp[a] && reg->disp[a] != 0);
+      moving |= (reg->vel_comp[a] && reg->vel[a] != 0) || (reg->disp_comp[a] && reg->disp[a] != 0) ||
+              ((reg->has & PP_BC_TRACTION) && reg->traction[a] != 0);
     if (moving && r->main_load < 0) r->main_load = g;
     for (pp_idx i = 0; i < r->n; ++i)
       if (r->p->regions[i] >> g & 1u)

@@ -21,7 +21,7 @@ foreach t : quick_tests
 endforeach
 
 # End to end through the executable.
-foreach t : ['t901-cli', 't902-run-threads']
+foreach t : ['t403-dynamics', 't901-cli', 't902-run-threads']
   exe = executable(t, t + '.c', dependencies: periporo_dep)
   test(t, exe, args: [periporo_exe], suite: 'quick', workdir: meson.current_source_dir(),
        timeout: 300)

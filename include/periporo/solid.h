@@ -119,6 +119,14 @@ void pp_solid_protect(pp_solid *s, const uint8_t *mask, double dist);
 /** Damage ζ_i = 1 − Σ_intact β V_j / Σ_all β V_j (pre-crack bonds count as broken). */
 void pp_solid_damage(const pp_solid *s, double *zeta);
 
+/**
+ * The lattice's effective moduli seen from point i's family (MODEL.md: the family is not
+ * isotropic): the elastic energy density of a homogeneous strain,
+ * W(ε) = κ/2 (tr ε)² + α/(2 m_i) Σ_j ω β V_j x² (n·ε_dev·n)², gives the stiffness C; E and ν
+ * are those of uniaxial stress along x (plane strain in 2D): E = 1/S_xx, ν = −S_yx/S_xx.
+ */
+void pp_solid_uniaxial_moduli(const pp_solid *s, pp_idx i, double *E, double *nu);
+
 /** Intact-bond count of point i. */
 int64_t pp_solid_intact(const pp_solid *s, pp_idx i);
 

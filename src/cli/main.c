@@ -14,6 +14,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -343,6 +344,8 @@ fail:
 int main(int argc, char **argv) {
   options o;
   int status;
+  /* a full disk or a file-size limit must surface as a write error (EFBIG), not kill us */
+  signal(SIGXFSZ, SIG_IGN);
   if (parse_args(argc, argv, &o, &status)) return status;
 #ifdef _OPENMP
   if (o.threads > 0) omp_set_num_threads(o.threads);
