@@ -13,6 +13,8 @@ quick_tests = [
   't302-cholesky',
   't401-solid-lps',
   't402-solid-elastic',
+  't501-fluid-retention',
+  't502-fluid-flow',
 ]
 
 foreach t : quick_tests
@@ -21,8 +23,10 @@ foreach t : quick_tests
 endforeach
 
 # End to end through the executable.
-foreach t : ['t403-dynamics', 't901-cli', 't902-run-threads']
+foreach t : ['t403-dynamics', 't404-fracture-energy', 't701-bad-input', 't901-cli', 't902-run-threads']
   exe = executable(t, t + '.c', dependencies: periporo_dep)
   test(t, exe, args: [periporo_exe], suite: 'quick', workdir: meson.current_source_dir(),
        timeout: 300)
 endforeach
+
+subdir('fuzz')
