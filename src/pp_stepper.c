@@ -59,6 +59,7 @@ typedef struct {
   char (*out_name)[32];
   char dir[1100];
   pp_run_result *res;
+  int quiet;
 } run;
 
 /* ------------------------------------------------------------------ callbacks */
@@ -470,12 +471,14 @@ static int setup(run *r) {
   pp_newton_opts opts = {s->solver.tolerance, 0.0, s->solver.max_iterations,
                          s->solver.reuse_factor, s->solver.pcg_max_iterations};
   PP_CALL(pp_newton_create(&prob, r->presc, &opts, &r->nw));
-  int64_t pieces = 0;
-  r->res->held_points += update_support(r, &pieces);
-  PP_CHECK(pieces == 0, PP_ERR_INPUT,
-           "%s: %lld piece(s) of the body have no displacement constraint; add a boundary region "
-           "with displacement or velocity to each (or set physics.dynamics)",
-           s->path, (long long)pieces);
+  int64_t pieces = 0, held = update_support(r, &pieces);
+  PP_CHECK(held < r->n || r->n == 0, PP_ERR_INPUT,
+           "%s: the body has no displacement constraint; add a boundary region with displacement "
+           "or velocity (or set physics.dynamics)", s->path);
+  r->res->held_points += held;
+  if (held > 0 && !r->quiet)
+    fprintf(stderr, "periporo: %lld point(s) in %lld piece(s) without any displacement constraint "
+                    "are held in place\n", (long long)held, (long long)pieces);
   return 0;
 }
 
@@ -498,7 +501,11 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
   const double w0 = pp_wtime();
   double t = 0;
   int rc = 0;
+  r->quiet = opts && opts->quiet;
   PP_TRY(rc, setup(r));
+  /* the scene's model is valid: only now touch the output folder */
+  PP_TRY(rc, pp_output_mkdir(r->dir));
+  res->started = 1;
   PP_TRY(rc, open_history(r));
   {
     double t0 = pp_wtime();

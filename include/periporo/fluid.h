@@ -11,7 +11,8 @@
  *                   there to k_r(1) = 1 (the exact slope at S_e → 1 is unbounded).
  *   Storage:        χ = φ dS_r/dp + φ S_r / K_w.
  *   Flow state:     Q_i = Σ_j ω_f c_ij (Φ_j − Φ_i) / x V_j β   (1/s), Φ = p − ρ_w g·x,
- *                   c_ij = d k̂_ij (1/m_f,i + 1/m_f,j),  m_f,i = Σ_j x V_j β (all formed bonds),
+ *                   c_ij = d k̂_ij (1/m_f,i + 1/m_f,j),  m_f,i = Σ_j x V_j β (formed bonds to
+ *                   porous partners; broken bonds included),
  *                   k̂_ij = k_w k_r,ij / (ρ_w g), k_r,ij the harmonic mean of the two ends.
  *                   Symmetric in i, j, so Σ_i V_i Q_i = 0: water is conserved to round-off.
  *   Fracture flow:  on intact bonds whose ends are both fracture points,
@@ -85,11 +86,14 @@ typedef struct {
   double *kr;      /**< k_r at each point (refreshed by pp_flow_update_conductivity) */
   double *aperture;/**< fracture width a_f,i, m (NULL unless fracture flow is on) */
   uint8_t *fracpt; /**< 1 for a fracture point (NULL unless fracture flow is on) */
-  double *chat;    /**< per bond: c_ij / x, 0 where no flow */
+  double *chat;    /**< per bond: c_ij / x, 0 where no flow; chat[b] == chat[mirror[b]] */
+  const uint8_t *broken; /**< bond states given to the last update (not owned; the fracture
+                              condition of pp_flow_rate_ref reads it), NULL if none */
 } pp_flow;
 
 /**
- * Create the flow state: m_f, and per-bond storage for conductances.
+ * Create the flow state: m_f, and per-bond storage for conductances.  The conductances start
+ * saturated (k_r = 1 at every porous point, no fracture) until the first update.
  * @param[in] fracture_flow  allocate aperture and fracture-point arrays
  */
 int pp_flow_create(const pp_points *p, const pp_bonds *b, const pp_flow_params *par,

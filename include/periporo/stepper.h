@@ -45,11 +45,13 @@ typedef struct {
   double damage_max;
   double wall_total, wall_assembly, wall_factorise, wall_solve, wall_residual, wall_output;
   int outputs;        /**< field files written */
+  int started;        /**< the output folder was created and files written */
 } pp_run_result;
 
 /**
- * Run a scene's time loop, writing into `dir` (which exists): history.csv, fields_NNNNN.vtu,
- * fields.pvd.  The caller writes summary.json from the result.
+ * Run a scene's time loop, writing into `dir` (created once the run's set-up has found the
+ * scene valid): history.csv, fields_NNNNN.vtu, fields.pvd.  The caller writes summary.json
+ * from the result when res->started.
  * @return 0; PP_ERR_NUMERIC / PP_ERR_NOT_SPD when a step cannot be completed (message names
  *         step, time and point); PP_ERR_IO; PP_ERR_INPUT for scene errors found here
  */

@@ -315,10 +315,12 @@ static int cmd_run(const options *o) {
             m->sizes.time_points_s + m->sizes.time_cells_s + m->sizes.time_bonds_s,
             threads_in_use());
   snprintf(dir, sizeof dir, "%s", o->outdir ? o->outdir : s->output.directory);
-  /* the scene and model are valid: only now touch the output folder */
-  PP_TRY(rc, pp_output_mkdir(dir));
   pp_run_opts ro = {o->quiet, o->max_steps};
   int run_rc = pp_run(s, m, dir, &ro, &res);
+  if (run_rc < 0 && !res.started) { /* nothing written: a scene or set-up error */
+    rc = run_rc;
+    goto fail;
+  }
   char reason[2048] = "";
   if (run_rc < 0) snprintf(reason, sizeof reason, "%s", pp_error_message());
   /* the summary is written whether or not the run completed */
@@ -341,9 +343,23 @@ fail:
   return rc < 0 ? fail(rc) : 0;
 }
 
+/*
+ * OpenMP threads that spin while waiting fight with OpenBLAS's threads inside CHOLMOD (and
+ * with anything else on the machine): on the 2-core development machine a small breakage
+ * run took 1.8 s with the default (active) wait policy and 0.37 s with a passive one.
+ * libgomp reads OMP_WAIT_POLICY before main runs, so when the user has not chosen a policy
+ * the program restarts itself once with OMP_WAIT_POLICY=passive.
+ */
+static void prefer_passive_waiting(char **argv) {
+  if (getenv("OMP_WAIT_POLICY") || getenv("PERIPORO_NO_REEXEC")) return;
+  if (setenv("OMP_WAIT_POLICY", "passive", 0) != 0) return;
+  execv("/proc/self/exe", argv); /* returns only on failure: carry on as we are */
+}
+
 int main(int argc, char **argv) {
   options o;
   int status;
+  prefer_passive_waiting(argv);
   /* a full disk or a file-size limit must surface as a write error (EFBIG), not kill us */
   signal(SIGXFSZ, SIG_IGN);
   if (parse_args(argc, argv, &o, &status)) return status;
