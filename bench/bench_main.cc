@@ -199,8 +199,8 @@ void BM_mech_solve_oblique2d(benchmark::State &state) {
   std::vector<uint8_t> presc(nd, 0);
   std::vector<double> u(nd, 0.0);
   for (pp_idx i = 0; i < p->n; ++i) {  // pull the two corners apart by 30 µm
-    bool lo = p->x[0][i] < 5e-3 && p->x[1][i] < 5e-3;
-    bool hi = p->x[0][i] > 0.136 && p->x[1][i] > 0.136;
+    bool lo = p->x[0][i] < 10e-3 && p->x[1][i] < 10e-3;
+    bool hi = p->x[0][i] > 0.131 && p->x[1][i] > 0.131;
     if (lo || hi)
       for (int a = 0; a < 2; ++a) presc[static_cast<size_t>(i) * 2 + a] = 1, u[static_cast<size_t>(i) * 2 + a] = hi ? 3e-5 : -3e-5;
   }

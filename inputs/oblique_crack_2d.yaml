@@ -6,10 +6,11 @@
 # dt = 0.5 s, impermeable boundaries.  Our choices where it is silent:
 #  - pre-crack: 30 mm at 45 degrees to the loading diagonal (so along x), centred in x and
 #    half a spacing above the centre row (y = 71 mm), so no point lies on it;
-#  - loading regions: 5 x 5 mm corner squares, moved apart along the diagonal;
+#  - loading regions: 10 x 10 mm corner squares, moved apart along the diagonal;
 #  - critical stretch: provisional, to be calibrated so that cracks grow between the paper's
 #    snapshots at u = 0.021, 0.025 and 0.027 mm;
-#  - bonds within 6 mm of the loading regions never break (no crushing of the grips);
+#  - bonds within 10 mm of the loading regions never break (no crushing of the grips; with
+#    smaller grips or zones the corners, not the pre-crack tips, crack first);
 #  - physics.flow is off for now: the run is the dry solid with the pore water frozen at its
 #    initial state (q = p'_0 + S_r(s_0) s_0 in every bond) until the coupled flow step lands.
 name: oblique_crack_2d
@@ -50,13 +51,13 @@ initial:
 
 boundary:
   load_low:
-    box: {min: [0 mm, 0 mm], max: [5 mm, 5 mm]}
+    box: {min: [0 mm, 0 mm], max: [10 mm, 10 mm]}
     velocity: [-10 nm/s, -10 nm/s]
-    unbreakable: 6 mm
+    unbreakable: 10 mm
   load_high:
-    box: {min: [136 mm, 136 mm], max: [141 mm, 141 mm]}
+    box: {min: [131 mm, 131 mm], max: [141 mm, 141 mm]}
     velocity: [10 nm/s, 10 nm/s]
-    unbreakable: 6 mm
+    unbreakable: 10 mm
 
 time:
   end: 3000 s

@@ -56,6 +56,8 @@ typedef struct {
   double y, se, t;
 } vg_state;
 
+/* All retention functions share this evaluation; t is kept because S_e^(1/m) = t exactly
+ * (whatever m is), which is what makes the Mualem bracket cancellation-free. */
 static vg_state vg_eval(const pp_retention *r, double s) {
   vg_state v;
   v.y = pow(s / r->air_entry, r->n);
@@ -64,12 +66,15 @@ static vg_state vg_eval(const pp_retention *r, double s) {
   return v;
 }
 
-/* dS_e/dp at suction s > 0 (≥ 0). */
+/* dS_e/dp at suction s > 0 (≥ 0): −dS_e/ds with dy/ds = n y / s.  y/s (not n-1 powers) so
+ * that y underflowing at tiny s gives 0 rather than 0 · ∞. */
 static double vg_dse_dp(const pp_retention *r, double s, const vg_state *v) {
   return r->m * r->n * v->se * v->t * (v->y / s);
 }
 
-/* Mualem bracket g = 1 − q^m, q = y/(1 + y), without cancellation. */
+/* Mualem bracket g = 1 − q^m, q = y/(1 + y), without cancellation: log q = −log1p(1/y)
+ * is accurate for y → 0 (q → 0, g → 1) and y → ∞ (q → 1, g ≈ m/y), and expm1 keeps the
+ * small g of dry soil to full relative precision. */
 static double mualem_g(double m, double y) {
   if (y <= 0) return 1.0; /* q = 0 */
   return -expm1(-m * log1p(1.0 / y));
@@ -82,7 +87,8 @@ static double mualem_exact(double m, double y, double se) {
   return sqrt(se) * g * g;
 }
 
-/* Exact dk_r/dS_e at (y, S_e, t); 0 where S_e underflowed. */
+/* Exact dk_r/dS_e at (y, S_e, t); 0 where S_e underflowed.  From k = S_e^½ g² and
+ * dg/dS_e = (1 − S_e^(1/m))^(m−1) S_e^(1/m − 1) = q^(m−1) t / S_e. */
 static double mualem_dexact(double m, double y, double se, double t) {
   if (se <= 0 || y <= 0) return 0.0;
   const double g = mualem_g(m, y);
@@ -90,7 +96,9 @@ static double mualem_dexact(double m, double y, double se, double t) {
   return (0.5 * g * g + 2.0 * g * qm1 * t) / sqrt(se);
 }
 
-/* The joint: k_r(S_j) and the slope of the line from there to (1, 1). */
+/* The joint: k_r(S_j) and the slope of the line from there to (1, 1).  Recomputed per
+ * call (two transcendental functions, only on the near-saturated branch) because
+ * pp_retention carries parameters only. */
 static void mualem_joint(double m, double *kj, double *slope) {
   const double yj = expm1(-log1p(SE_JOINT - 1.0) / m); /* (1 + y_j)^(−m) = S_j */
   *kj = mualem_exact(m, yj, SE_JOINT);
@@ -116,7 +124,7 @@ double pp_fluid_dsaturation(const pp_retention *r, double p) {
 }
 
 double pp_fluid_relative_conductivity(const pp_retention *r, double p) {
-  if (p >= 0) return 1.0;
+  if (p >= 0) return 1.0; /* saturated */
   const vg_state v = vg_eval(r, -p);
   if (v.se <= SE_JOINT) return mualem_exact(r->m, v.y, v.se);
   /* regularised: linear in S_e from the joint to k_r(1) = 1 */
@@ -153,6 +161,8 @@ static inline int intact(const uint8_t *broken, int64_t k) {
   return !broken || !(broken[k] & PP_BOND_BROKEN);
 }
 
+/* ---- lifecycle */
+
 void pp_flow_destroy(pp_flow **pf) {
   if (!pf || !*pf) return;
   pp_flow *f = *pf;
@@ -183,6 +193,7 @@ static void conductances(pp_flow *f) {
     shared(b, p, n, dim, kw_rg, inv12mu, kr, mf, ap, fp, broken, chat) schedule(static)
   for (pp_idx i = 0; i < n; ++i) {
     const int64_t k0 = b->ptr[i], k1 = b->ptr[i + 1];
+    /* a non-porous point (or a porous one without porous partners) carries no flow */
     if (!porous(p, i) || mf[i] <= 0) {
       for (int64_t k = k0; k < k1; ++k) chat[k] = 0.0;
       continue;
@@ -203,11 +214,16 @@ static void conductances(pp_flow *f) {
         const double abar = 0.5 * (ap[i] + ap[j]);
         kh = fmax(kh, krij * abar * abar * inv12mu);
       }
+      /* c_ij / x = d k̂ (1/m_f,i + 1/m_f,j) / x: the sum commutes, x is the same both ways */
       chat[k] = dim * kh * (imf_i + 1.0 / mf[j]) / pp_bond_len(b, k);
     }
   }
 }
 
+/*
+ * m_f is fixed for the run (reference configuration, formed bonds, broken or not, to porous
+ * partners: a mould point adds nothing since no flow crosses that bond).
+ */
 int pp_flow_create(const pp_points *p, const pp_bonds *b, const pp_flow_params *par,
                    int fracture_flow, pp_flow **out) {
   int rc = 0;
@@ -227,6 +243,7 @@ int pp_flow_create(const pp_points *p, const pp_bonds *b, const pp_flow_params *
            "flow: retention n = %g, m = %g and air-entry suction %g Pa must be > 0",
            par->ret.n, par->ret.m, par->ret.air_entry);
 
+  /* ---- allocate: per point m_f, k_r (+ a_f, fracture flag), per bond ĉ */
   pp_flow *f = calloc(1, sizeof *f);
   PP_CHECK(f != NULL, PP_ERR_NOMEM, "out of memory for the flow state");
   f->dim = p->dim;
@@ -265,6 +282,12 @@ fail:
   return rc;
 }
 
+/*
+ * Two owner-computes phases: point values first (k_r, a_f, fracture flag), then the bond
+ * conductances, which read both ends' point values and so wait for the whole first phase
+ * (the implicit barrier between the two parallel loops).  Allocation-free: called every
+ * step.  Broken bonds still conduct with their matrix value; they only feed a_f.
+ */
 void pp_flow_update_conductivity(pp_flow *f, const double *pr, const double *u,
                                  const uint8_t *broken, const double *zeta, double zeta_fr) {
   const pp_bonds *b = f->b;
@@ -274,13 +297,14 @@ void pp_flow_update_conductivity(pp_flow *f, const double *pr, const double *u,
   const pp_retention *ret = &f->par.ret;
   double *kr = f->kr, *ap = f->aperture;
   uint8_t *fp = f->fracpt;
-  f->broken = broken;
+  f->broken = broken; /* kept for the oracle's fracture condition */
   /* ---- phase 1: point values (k_r; fracture width and fracture flag when on) */
 #pragma omp parallel for default(none) \
     shared(b, p, n, dim, ret, kr, ap, fp, pr, u, broken, zeta, zeta_fr) schedule(static)
   for (pp_idx i = 0; i < n; ++i) {
+    /* p of non-porous points is undefined: never read it */
     kr[i] = porous(p, i) ? pp_fluid_relative_conductivity(ret, pr[i]) : 0.0;
-    if (!ap) continue;
+    if (!ap) continue; /* fracture flow off */
     /* a_f,i = mean over broken bonds of max(0, ξ·η/x); 0 without any (or without u) */
     double acc = 0;
     int64_t cnt = 0;
@@ -291,7 +315,7 @@ void pp_flow_update_conductivity(pp_flow *f, const double *pr, const double *u,
         double dot = 0;
         for (int d = 0; d < dim; ++d)
           dot += (p->x[d][j] - p->x[d][i]) * (u[(size_t)j * dim + d] - u[(size_t)i * dim + d]);
-        acc += fmax(0.0, dot / pp_bond_len(b, k));
+        acc += fmax(0.0, dot / pp_bond_len(b, k)); /* opening M0·η, closing counts 0 */
         ++cnt;
       }
     ap[i] = cnt ? acc / (double)cnt : 0.0;
@@ -312,7 +336,7 @@ void pp_flow_rate(const pp_flow *f, const double *pr, double *Q) {
   const double rg0 = f->par.water_density * f->par.gravity_vec[0];
   const double rg1 = f->par.water_density * f->par.gravity_vec[1];
   const double rg2 = Z ? f->par.water_density * f->par.gravity_vec[2] : 0.0;
-  const int grav = rg0 != 0 || rg1 != 0 || rg2 != 0;
+  const int grav = rg0 != 0 || rg1 != 0 || rg2 != 0; /* skip the dot product without gravity */
 #pragma omp parallel for default(none) \
     shared(b, p, n, chat, V, X, Y, Z, rg0, rg1, rg2, grav, pr, Q) schedule(static)
   for (pp_idx i = 0; i < n; ++i) {
@@ -320,6 +344,7 @@ void pp_flow_rate(const pp_flow *f, const double *pr, double *Q) {
       Q[i] = 0.0;
       continue;
     }
+    /* gather over i's row in CSR order; every term is exactly minus its mirror's */
     double acc = 0;
     const double pi = pr[i];
     for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
@@ -353,6 +378,12 @@ static double mf_ref(const pp_flow *f, pp_idx i) {
   return m;
 }
 
+/*
+ * The oracle: serial, bond by bond, straight from MODEL.md — m_f of both ends summed anew,
+ * x from the positions, Φ per point, c_ij = d k̂ (1/m_f,i + 1/m_f,j).  Only k_r, a_f and the
+ * fracture flags are taken from the state (they are inputs of the conductance, not parts of
+ * the kernel).  O(bonds × family): tests only.
+ */
 void pp_flow_rate_ref(const pp_flow *f, const double *pr, double *Q) {
   const pp_bonds *b = f->b;
   const pp_points *p = f->p;
@@ -389,6 +420,8 @@ void pp_flow_rate_ref(const pp_flow *f, const double *pr, double *Q) {
   }
 }
 
+/* Fixed blocks of ⌈n / 256⌉ points, partials summed in block order: the same bits at any
+ * thread count, and no allocation (the partials live on the stack). */
 double pp_flow_total(const pp_flow *f, const double *Q) {
   double part[TOTAL_BLOCKS];
   const pp_points *p = f->p;
@@ -421,7 +454,12 @@ static inline int64_t find_col(const pp_idx *col, int64_t lo, int64_t hi, pp_idx
   return lo < end && col[lo] == c ? lo : -1;
 }
 
-/* Build the upper-triangle pattern: count → scan → fill → sort, rows owned by points. */
+/*
+ * Build the upper-triangle pattern: check the DOF map → count → scan → fill → sort, each
+ * row filled by its point alone.  Entries: the diagonal, then every bond to a DOF partner
+ * with a larger DOF number (the mirror bond supplies the lower triangle, not stored).
+ * Rows follow the DOF numbering, which need not follow the point order: hence the sort.
+ */
 static int matrix_pattern(const pp_flow *f, const int32_t *dof, int64_t ndof, pp_csr *a) {
   const pp_bonds *b = f->b;
   const pp_points *p = f->p;
@@ -445,6 +483,7 @@ static int matrix_pattern(const pp_flow *f, const int32_t *dof, int64_t ndof, pp
   free(seen);
   seen = NULL;
 
+  /* ---- offsets: row r belongs to the one point with dof = r */
   memset(a, 0, sizeof *a);
   a->nrows = a->ncols = (pp_idx)ndof;
   PP_TRY(rc, pp_alloc((size_t)ndof + 1, sizeof(int64_t), (void **)&a->ptr, "flow matrix"));
@@ -458,7 +497,7 @@ static int matrix_pattern(const pp_flow *f, const int32_t *dof, int64_t ndof, pp
     for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) cnt += dof[b->j[k]] > r;
     ptr[r + 1] = cnt;
   }
-  for (int64_t r = 0; r < ndof; ++r) ptr[r + 1] += ptr[r];
+  for (int64_t r = 0; r < ndof; ++r) ptr[r + 1] += ptr[r]; /* exclusive scan */
   a->nnz = ptr[ndof];
   PP_TRY(rc, pp_alloc((size_t)a->nnz, sizeof(pp_idx), (void **)&a->col, "flow matrix"));
   PP_TRY(rc, pp_alloc((size_t)a->nnz, sizeof(double), (void **)&a->val, "flow matrix"));
@@ -472,6 +511,7 @@ static int matrix_pattern(const pp_flow *f, const int32_t *dof, int64_t ndof, pp
     col[at++] = r;
     for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k)
       if (dof[b->j[k]] > r) col[at++] = dof[b->j[k]];
+    /* sort the off-diagonal part; the diagonal (the smallest column) stays first */
     pp_idx *c = col + ptr[r] + 1;
     const int64_t len = at - ptr[r] - 1;
     for (int64_t x = 1; x < len; ++x) {
@@ -488,8 +528,12 @@ fail:
   return rc;
 }
 
+/*
+ * Values at frozen conductances: row-owned, so no atomics and the same bits at any thread
+ * count.  Allocation-free after the first call.
+ */
 int pp_flow_matrix(const pp_flow *f, const int32_t *dof, int64_t ndof, pp_csr *a) {
-  if (!a->ptr) PP_CALL(matrix_pattern(f, dof, ndof, a));
+  if (!a->ptr) PP_CALL(matrix_pattern(f, dof, ndof, a)); /* first call: the pattern */
   PP_CHECK(a->nrows == ndof && a->val != NULL, PP_ERR_INTERNAL,
            "flow matrix: pattern built for %d DOFs (values %s), called with %lld", (int)a->nrows,
            a->val ? "present" : "missing", (long long)ndof);
@@ -508,6 +552,8 @@ int pp_flow_matrix(const pp_flow *f, const int32_t *dof, int64_t ndof, pp_csr *a
     const int32_t r = dof[i];
     if (r < 0) continue;
     const int64_t r0 = ptr[r], r1 = ptr[r + 1];
+    /* the diagonal sums over every porous partner, prescribed ones included; only
+     * partners with a larger DOF have a slot of their own in this (upper) row */
     double diag = 0;
     for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
       const pp_idx j = b->j[k];
@@ -516,7 +562,7 @@ int pp_flow_matrix(const pp_flow *f, const int32_t *dof, int64_t ndof, pp_csr *a
       diag += w;
       if (dof[j] <= r) continue; /* lower triangle, or a prescribed pressure */
       const int64_t at = find_col(col, r0 + 1, r1, dof[j]);
-      if (at < 0) {
+      if (at < 0) { /* the pattern was built for another DOF map: report after the loop */
         missing = i;
         continue;
       }

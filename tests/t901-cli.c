@@ -4,7 +4,7 @@
  * Checks the contract of DESIGN.md: --version; `check --json` on both shipped scenes gives
  * the counts that follow from their geometry (bar: 150 x 15 x 10 = 22,500 points, 13,500
  * soil points x 3 free displacement components, 13,500 pressure unknowns; wing specimen:
- * 141 x 141 = 19,881 points, less 2 x 25 loaded corner points x 2 prescribed components,
+ * 141 x 141 = 19,881 points, less 2 x 100 loaded corner points x 2 prescribed components,
  * and 19,881 pressure unknowns once flow is switched on);
  * `--set` changes the model; `run` (two steps) writes fields_00000.vtu, fields.pvd,
  * history.csv and summary.json and leaves no temporary file; bad input exits 2 with a FILE:LINE:COL line and creates no
@@ -80,7 +80,7 @@ int main(int argc, char **argv) {
   /* the wing-crack specimen */
   CHECK_EQ(run("check %s --json", "../inputs/oblique_crack_2d.yaml"), 0);
   CHECK_EQ(json_int("points"), 19881);
-  CHECK_EQ(json_int("dofs_mechanics"), 2 * 19881 - 2 * 25 * 2);
+  CHECK_EQ(json_int("dofs_mechanics"), 2 * 19881 - 2 * 100 * 2);
   CHECK_EQ(json_int("dofs_flow"), 0); /* the shipped scene runs dry for now */
   CHECK(json_int("bonds_cut") > 0, "the pre-crack cut no bond");
   CHECK_EQ(run("check %s --json --set physics.flow=true", "../inputs/oblique_crack_2d.yaml"), 0);
