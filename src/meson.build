@@ -16,6 +16,7 @@ srcs += files(
   'pp_solid.c',
   'pp_fluid.c',
   'pp_newton.c',
+  'pp_flowstep.c',
   'pp_stepper.c',
   'pp_output.c',
 )

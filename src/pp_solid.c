@@ -137,6 +137,14 @@ void pp_solid_force(pp_solid *s, const double *u, double *f) {
     }
     double th = s->m[i] > 0 ? dim * acc / s->m[i] : 0.0;
     s->theta[i] = th;
+    if (s->qhook) { /* coupled: the constant stress follows the predicted pressure */
+      double q, dq;
+      s->qhook(s->qctx, i, th, &q, &dq);
+      double inv = s->m[i] > 0 ? dim / s->m[i] : 0.0;
+      s->q[i] = q;
+      s->c[i] = q * inv;
+      s->dsdt[i] = s->a[i] + dq * inv;
+    }
     s->s[i] = s->a[i] * th + s->c[i];
   }
   /* ---- pass 2: force density */

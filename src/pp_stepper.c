@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include "periporo/error.h"
+#include "periporo/flowstep.h"
 #include "periporo/fluid.h"
 #include "periporo/newton.h"
 #include "periporo/output.h"
@@ -52,6 +53,7 @@ typedef struct {
   FILE *hist;
   int nloaded, loaded[PP_MAX_ITEMS], main_load;
   double water_mass;
+  int flow_its;
   double sr0; /* initial degree of saturation */
   /* output series */
   int nout;
@@ -60,6 +62,7 @@ typedef struct {
   char dir[1100];
   pp_run_result *res;
   int quiet;
+  pp_flowstep *fs; /* the flow stage (NULL without flow) */
 } run;
 
 /* ------------------------------------------------------------------ callbacks */
@@ -128,7 +131,11 @@ static int setup_q(run *r) {
     q[i] = por ? s->init.effective_stress + sr0 * s->init.suction : 0.0;
     if (por) r->water_mass += rhow * phi * sr0 * r->p->vol[i];
   }
-  pp_solid_set_q(r->solid, q);
+  if (r->fs) { /* coupled: the initial q from the initial pressures; water from the flow stage */
+    pp_flowstep_initial_q(r->fs, q);
+    r->water_mass = pp_flowstep_get_stats(r->fs).water_mass;
+  }
+  if (r->solid) pp_solid_set_q(r->solid, q);
   return 0;
 }
 
@@ -232,12 +239,21 @@ static int write_fields(run *r, double t) {
     pr[i] = por ? -s->init.suction : 0.0;
     su[i] = por ? s->init.suction : 0.0;
   }
-  pp_solid_damage(r->solid, r->zeta);
-  pp_field f[4] = {{"displacement", 3, {ux, uy, uz}},
+  if (r->solid) pp_solid_damage(r->solid, r->zeta);
+  double *sat = su + r->n;
+  const double *fp = r->fs ? pp_flowstep_pressure(r->fs) : NULL;
+  const double *fsat = r->fs ? pp_flowstep_saturation(r->fs) : NULL;
+  for (pp_idx i = 0; i < r->n; ++i) {
+    int por = (r->p->flags[i] & PP_PT_POROUS) && fp;
+    if (por) pr[i] = fp[i], su[i] = fp[i] < 0 ? -fp[i] : 0.0;
+    sat[i] = por ? fsat[i] : 0.0;
+  }
+  pp_field f[5] = {{"displacement", 3, {ux, uy, uz}},
                    {"damage", 1, {r->zeta, NULL, NULL}},
                    {"pressure", 1, {pr, NULL, NULL}},
-                   {"suction", 1, {su, NULL, NULL}}};
-  PP_CALL(pp_output_vtu(path, r->p, f, 4));
+                   {"suction", 1, {su, NULL, NULL}},
+                   {"saturation", 1, {sat, NULL, NULL}}};
+  PP_CALL(pp_output_vtu(path, r->p, f, 5));
   r->out_t[r->nout] = t;
   snprintf(r->out_name[r->nout], sizeof r->out_name[0], "%s", name);
   r->nout++;
@@ -273,7 +289,7 @@ static int open_history(run *r) {
 /* Force the region's condition exerts on the body (N; a support's reaction, or the applied
  * traction force) and the region's mean displacement. */
 static void region_reaction(const run *r, int g, double *react, double *disp) {
-  const double *F = pp_newton_last_residual(r->nw);
+  const double *F = r->nw ? pp_newton_last_residual(r->nw) : NULL;
   int64_t cnt = 0;
   for (int a = 0; a < 3; ++a) react[a] = disp[a] = 0;
   for (pp_idx i = 0; i < r->n; ++i) {
@@ -281,7 +297,7 @@ static void region_reaction(const run *r, int g, double *react, double *disp) {
     ++cnt;
     for (int a = 0; a < r->dim; ++a) {
       size_t k = (size_t)i * r->dim + a;
-      if (r->presc[k]) react[a] -= F[k];
+      if (r->presc[k] && F) react[a] -= F[k];
       else if (r->s->regions[g].has & PP_BC_TRACTION) react[a] += r->traction_force[k];
       disp[a] += r->u[k];
     }
@@ -291,8 +307,8 @@ static void region_reaction(const run *r, int g, double *react, double *disp) {
 
 static int write_history(run *r, int64_t step, double t, double dt, int its, int resolves,
                          int64_t broken, double dmax, double wall) {
-  fprintf(r->hist, "%lld,%.17g,%.17g,%d,0,%d,%lld,%.17g,%.17g,%.6f", (long long)step, t, dt, its,
-          resolves, (long long)broken, dmax, r->water_mass, wall);
+  fprintf(r->hist, "%lld,%.17g,%.17g,%d,%d,%d,%lld,%.17g,%.17g,%.6f", (long long)step, t, dt, its,
+          r->flow_its, resolves, (long long)broken, dmax, r->water_mass, wall);
   double re[3], di[3];
   for (int pass = 0; pass < 2; ++pass) {
     if (pass == 0 && r->main_load < 0) continue;
@@ -312,6 +328,7 @@ static int write_history(run *r, int64_t step, double t, double dt, int its, int
 
 /* Undo the bonds broken during the step being cut. */
 static void undo_breaks(run *r) {
+  if (!r->solid) return;
   for (size_t k = 0; k < r->nundo; ++k) r->solid->state[r->undo[k]] &= (uint8_t)~PP_BOND_BROKEN;
   r->solid->nbroken -= (int64_t)r->nundo;
   if (r->nundo) pp_newton_invalidate(r->nw);
@@ -320,7 +337,7 @@ static void undo_breaks(run *r) {
 
 /* Break bonds over the limit and remember them for an undo; returns how many broke. */
 static int64_t break_bonds(run *r) {
-  if (!r->solid->state) return 0;
+  if (!r->solid || !r->solid->state) return 0;
   const pp_bonds *b = r->b;
   /* snapshot broken bits of candidates: record the bonds that flip */
   int64_t nb = 0;
@@ -359,25 +376,39 @@ static int try_step(run *r, double t, double fscale, int follow_cascade, int *it
     for (size_t k = 0; k < r->nd; ++k) r->u[k] += w * (r->u[k] - r->u_prev[k]);
   }
   apply_prescribed(r, t);
-  for (;;) {
+  if (r->fs) pp_flowstep_begin(r->fs, t - r->t_now);
+  /* ---- stage 1: mechanics (with the pressure predictor when flow is on), breakage */
+  for (; r->solid;) {
     int rc = pp_newton_solve(r->nw, r->u, fscale);
     *its += pp_newton_get_stats(r->nw).iterations;
     if (rc < 0) return rc;
     int64_t nb = break_bonds(r);
     PP_CHECK(nb >= 0, PP_ERR_NOMEM, "out of memory recording broken bonds");
-    if (nb == 0) return 0;
+    if (nb == 0) break;
     *broken += nb;
     r->res->held_points += update_support(r, NULL);
     if (++*resolves > (follow_cascade ? CASCADE_CAP : r->s->solver.max_resolves))
       return pp_error_set(PP_ERR_NUMERIC, __FILE__, __LINE__, __func__,
                           "bond breakage did not settle after %d re-solves", *resolves);
   }
+  /* ---- stage 2: flow in the updated configuration */
+  if (r->fs) {
+    const double *zeta = NULL;
+    if (r->solid && r->solid->state) {
+      pp_solid_damage(r->solid, r->zeta);
+      zeta = r->zeta;
+    }
+    PP_CALL(pp_flowstep_solve(r->fs, r->solid ? r->solid->theta : NULL, r->u,
+                              r->solid ? r->solid->state : NULL, zeta));
+  }
+  return 0;
 }
 
 /* ------------------------------------------------------------------ the run */
 
 static void run_free(run *r) {
   pp_newton_destroy(&r->nw);
+  pp_flowstep_destroy(&r->fs);
   pp_csr_free(&r->pattern);
   pp_solid_destroy(&r->solid);
   free(r->presc);
@@ -404,15 +435,16 @@ static void run_free(run *r) {
 static int setup(run *r) {
   const pp_scene *s = r->s;
   const size_t nd = r->nd, n = (size_t)r->n;
-  PP_CHECK(!s->physics.flow, PP_ERR_INPUT,
-           "%s: physics.flow is on, but this version runs the solid only (the coupled flow step "
-           "is not built yet); set physics.flow: false (or --set physics.flow=false) to run it dry, "
-           "or use 'periporo check' for the coupled model's sizes", s->path);
-  PP_CHECK(s->physics.mechanics, PP_ERR_INPUT,
-           "%s: physics.mechanics is off; runs without mechanics need the flow solver, which this "
-           "version does not have yet", s->path);
-  PP_CALL(pp_solid_create(r->p, r->b, s->mat.bulk_modulus, s->mat.shear_modulus,
-                          s->physics.fracture, &r->solid));
+  if (s->physics.mechanics)
+    PP_CALL(pp_solid_create(r->p, r->b, s->mat.bulk_modulus, s->mat.shear_modulus,
+                            s->physics.fracture, &r->solid));
+  if (s->physics.flow) {
+    PP_CALL(pp_flowstep_create(s, r->p, r->b, r->solid ? r->solid->kappa : 0.0, &r->fs));
+    if (r->solid) {
+      r->solid->qhook = pp_flowstep_q;
+      r->solid->qctx = r->fs;
+    }
+  }
   PP_CALL(pp_alloc(nd, 1, (void **)&r->presc, "prescribed mask"));
   PP_CALL(pp_alloc(nd, sizeof(double), (void **)&r->u, "displacements"));
   PP_CALL(pp_alloc(nd, sizeof(double), (void **)&r->u_save, "displacements"));
@@ -420,7 +452,7 @@ static int setup(run *r) {
   PP_CALL(pp_alloc(nd, sizeof(double), (void **)&r->fext, "loads"));
   PP_CALL(pp_alloc(nd, sizeof(double), (void **)&r->traction_force, "loads"));
   PP_CALL(pp_alloc(n, sizeof(double), (void **)&r->zeta, "damage"));
-  PP_CALL(pp_alloc(5 * n + 8, sizeof(double), (void **)&r->work, "scratch"));
+  PP_CALL(pp_alloc(6 * n + 8, sizeof(double), (void **)&r->work, "scratch"));
   PP_CALL(pp_alloc(PP_MAX_TIMES + 2, sizeof(double), (void **)&r->out_t, "output times"));
   PP_CALL(pp_alloc(PP_MAX_TIMES + 2, 32, (void **)&r->out_name, "output names"));
   r->dyn = s->physics.dynamics;
@@ -448,6 +480,7 @@ static int setup(run *r) {
   if (r->main_load < 0 && r->nloaded > 0) r->main_load = r->loaded[0];
   PP_CALL(setup_q(r));
   PP_CALL(setup_loads(r));
+  if (!r->solid) return 0; /* flow only: a rigid skeleton */
   /* unbreakable zones */
   if (r->solid->state) {
     uint8_t *mask = (uint8_t *)r->work;
@@ -513,7 +546,7 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
     res->wall_output += pp_wtime() - t0;
   }
   /* force scale for the convergence test: a strain of 1e-6 on one point's bonds */
-  const double fscale = 1e-6 * r->solid->kappa * pow(r->p->spacing, r->dim - 1);
+  const double fscale = r->solid ? 1e-6 * r->solid->kappa * pow(r->p->spacing, r->dim - 1) : 0.0;
   double dt = s->time.step, last_report = pp_wtime();
   int next_out = 0, cuts = 0;
   int64_t step = 0;
@@ -541,7 +574,8 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
       /* undo and cut */
       memcpy(r->u, r->u_save, r->nd * sizeof(double));
       undo_breaks(r);
-      update_support(r, NULL);
+      if (r->solid) update_support(r, NULL);
+      if (r->fs) pp_flowstep_undo(r->fs);
       if (cuts >= s->solver.max_cuts) {
         rc = pp_error_trace(rc, __FILE__, __LINE__, __func__);
         char msg[2048];
@@ -569,6 +603,13 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
       }
     }
     /* accept */
+    if (r->fs) {
+      pp_flowstep_accept(r->fs);
+      pp_flowstep_stats fst = pp_flowstep_get_stats(r->fs);
+      r->water_mass = fst.water_mass;
+      r->flow_its = fst.iterations;
+      res->flow_iterations += fst.iterations;
+    }
     memcpy(r->u_prev, r->u_save, r->nd * sizeof(double));
     r->h_prev = resolves == 0 ? h : 0.0; /* after breakage the old rate is no guide */
     t = target;
@@ -577,7 +618,7 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
     res->steps = step;
     res->resolves += resolves;
     res->bonds_broken += broken;
-    pp_solid_damage(r->solid, r->zeta);
+    if (r->solid) pp_solid_damage(r->solid, r->zeta);
     double dmax = 0;
     for (pp_idx i = 0; i < r->n; ++i) dmax = fmax(dmax, r->zeta[i]);
     res->damage_max = dmax;
@@ -598,7 +639,7 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
       double eta = (now - w0) / t * (s->time.end - t);
       fprintf(stderr, "periporo: t = %.6g s  step %lld  dt %.3g s  newton %d  broken %lld  "
                       "damage %.3f  ETA %.0f s\n",
-              t, (long long)step, h, its, (long long)r->solid->nbroken, dmax, eta);
+              t, (long long)step, h, its, (long long)(r->solid ? r->solid->nbroken : 0), dmax, eta);
       last_report = now;
     }
   }
@@ -619,6 +660,14 @@ fail:
     res->nnz_factor = cs.nnz_factor;
   }
   res->t_end = t;
+  if (r->fs) {
+    pp_flowstep_stats fst = pp_flowstep_get_stats(r->fs);
+    res->water_mass = fst.water_mass;
+    res->water_balance = fst.water_mass - fst.water_mass0 - fst.boundary_water;
+    res->boundary_water = fst.boundary_water;
+    res->flow_factorisations = fst.factorisations;
+    res->wall_flow = fst.t_solve;
+  }
   res->wall_total = pp_wtime() - w0;
   run_free(r);
   return rc;

@@ -63,6 +63,10 @@ typedef struct {
   uint8_t *state; /**< per-bond PP_BOND_* bits, or NULL (no fracture) */
   double inv_x2[PP_MAX_CLASS]; /**< 1/x² per length class (lattice clouds) */
   int64_t nbroken; /**< directed bonds broken so far (pre-cracks excluded) */
+  /** Optional: q_i and ∂q_i/∂θ_i as functions of θ_i (the coupled predictor), called for
+   *  every point right after its dilatation; then c_i and ∂s_i/∂θ_i follow.  NULL: q fixed. */
+  void (*qhook)(void *ctx, pp_idx i, double theta, double *q, double *dq);
+  void *qctx;
 } pp_solid;
 
 /**

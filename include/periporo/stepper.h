@@ -16,7 +16,9 @@
  * everything already written stays valid.
  *
  * Without flow the pore water is frozen at its initial state: each porous point keeps
- * q_i = p'_0 + S_r(s_0) s_0 (zero when p'_0 takes its default −S_r(s_0) s_0).
+ * q_i = p'_0 + S_r(s_0) s_0 (zero when p'_0 takes its default −S_r(s_0) s_0).  With flow,
+ * step 2 uses the pressure predictor (flowstep.h) and the step ends with the flow stage in
+ * the updated configuration; without mechanics the skeleton is rigid (θ = 0).
  *
  * Thread-safety: one run per process.
  */
@@ -46,6 +48,11 @@ typedef struct {
   double wall_total, wall_assembly, wall_factorise, wall_solve, wall_residual, wall_output;
   int outputs;        /**< field files written */
   int started;        /**< the output folder was created and files written */
+  int64_t flow_iterations, flow_factorisations;
+  double water_mass;     /**< kg (2D: per metre) at the end */
+  double boundary_water; /**< kg that entered through the boundaries */
+  double water_balance;  /**< water_mass − initial − boundary_water: the balance error, kg */
+  double wall_flow;      /**< wall seconds in the flow stage */
 } pp_run_result;
 
 /**

@@ -264,6 +264,16 @@ static char *summary_text(const pp_scene *s, const pp_model *m, const pp_run_res
   }
   pp_json_key(&j, "damage_max");
   pp_json_num(&j, r->damage_max);
+  pp_json_key(&j, "flow_iterations");
+  pp_json_int(&j, r->flow_iterations);
+  pp_json_key(&j, "flow_factorisations");
+  pp_json_int(&j, r->flow_factorisations);
+  pp_json_key(&j, "water_mass");
+  pp_json_num(&j, r->water_mass);
+  pp_json_key(&j, "boundary_water");
+  pp_json_num(&j, r->boundary_water);
+  pp_json_key(&j, "water_balance_error");
+  pp_json_num(&j, r->water_balance);
   pp_json_key(&j, "wall_s");
   pp_json_object(&j);
   pp_json_key(&j, "points");
@@ -280,6 +290,8 @@ static char *summary_text(const pp_scene *s, const pp_model *m, const pp_run_res
   pp_json_num(&j, r->wall_solve);
   pp_json_key(&j, "kernels");
   pp_json_num(&j, r->wall_residual);
+  pp_json_key(&j, "flow");
+  pp_json_num(&j, r->wall_flow);
   pp_json_key(&j, "output");
   pp_json_num(&j, r->wall_output);
   pp_json_key(&j, "total");

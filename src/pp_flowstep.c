@@ -1,0 +1,342 @@
+/*
+ * pp_flowstep.c — predictor and stage 2 of the fractional step (see flowstep.h).
+ *
+ * Arrays are per point (length n); the stage-2 unknowns are the free porous points, numbered
+ * in point order (`dof`).  Points whose suction reached the evaporation limit stay unknowns
+ * of the matrix but are held (identity rows), so the pattern and its analysis never change.
+ */
+#include "periporo/flowstep.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "periporo/cholesky.h"
+#include "periporo/error.h"
+
+#define PICARD_MAX 60      /* stage-2 iterations before the step is cut */
+#define PICARD_RTOL 1e-12  /* Σ|R| relative to the pore volume (m³ of water per step) */
+#define GRAVITY 9.81       /* m/s² */
+
+struct pp_flowstep {
+  const pp_scene *s;
+  const pp_points *p;
+  const pp_bonds *b;
+  int dim;
+  pp_idx n;
+  pp_flow *flow;
+  pp_retention ret;
+  double phi, Kw, rhow, kappa, p0eff, zeta_fr, dt, pore_volume;
+  int fixed_stress;
+  int32_t *dof;
+  int64_t ndof;
+  uint8_t *fixedp; /* prescribed pressure */
+  uint8_t *held;   /* at the evaporation suction limit */
+  double *smax;    /* suction limit per point (0: none) */
+  double *sink;    /* r_i, 1/s */
+  double *pr, *pn, *pstar, *Qn, *Q, *thn, *th, *Srn, *chin, *Sr, *R, *dp;
+  pp_csr A, J;
+  int64_t *diag_at; /* position of each DOF row's diagonal */
+  uint8_t *hdof;    /* held flag per DOF */
+  pp_chol *chol;
+  int have_factor;
+  pp_flowstep_stats st;
+};
+
+static double now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+void pp_flowstep_destroy(pp_flowstep **pf) {
+  if (!pf || !*pf) return;
+  pp_flowstep *f = *pf;
+  pp_flow_destroy(&f->flow);
+  free(f->dof);
+  free(f->fixedp);
+  free(f->held);
+  free(f->smax);
+  free(f->sink);
+  double **arr[] = {&f->pr, &f->pn, &f->pstar, &f->Qn, &f->Q, &f->thn, &f->th,
+                    &f->Srn, &f->chin, &f->Sr, &f->R, &f->dp};
+  for (size_t k = 0; k < sizeof arr / sizeof arr[0]; ++k) free(*arr[k]);
+  free(f->J.val); /* J shares A's pattern */
+  pp_csr_free(&f->A);
+  free(f->diag_at);
+  free(f->hdof);
+  pp_chol_destroy(&f->chol);
+  free(f);
+  *pf = NULL;
+}
+
+static int porous(const pp_flowstep *f, pp_idx i) { return (f->p->flags[i] & PP_PT_POROUS) != 0; }
+
+/* Stiffness of the fixed-stress term, L_i = S_r,n² / κ (0 for the paper's scheme). */
+static double Lterm(const pp_flowstep *f, pp_idx i) {
+  return f->fixed_stress && f->kappa > 0 ? f->Srn[i] * f->Srn[i] / f->kappa : 0.0;
+}
+
+int pp_flowstep_create(const pp_scene *s, const pp_points *p, const pp_bonds *b, double kappa,
+                       pp_flowstep **out) {
+  int rc = 0;
+  *out = NULL;
+  pp_flowstep *f = calloc(1, sizeof *f);
+  PP_CHECK(f != NULL, PP_ERR_NOMEM, "out of memory for the flow stage");
+  f->s = s;
+  f->p = p;
+  f->b = b;
+  f->dim = p->dim;
+  f->n = p->n;
+  f->ret = (pp_retention){s->mat.retention.n, s->mat.retention.m, s->mat.retention.air_entry,
+                          s->mat.retention.residual, s->mat.retention.maximum};
+  f->phi = s->mat.porosity;
+  f->Kw = s->mat.water_bulk_modulus;
+  f->rhow = s->mat.water_density;
+  f->kappa = kappa;
+  f->p0eff = s->init.effective_stress;
+  f->zeta_fr = s->mat.fracture.damage_threshold;
+  f->fixed_stress = s->solver.coupling != PP_COUPLING_PAPER;
+  pp_flow_params par;
+  memset(&par, 0, sizeof par);
+  par.ret = f->ret;
+  par.conductivity = s->mat.hydraulic_conductivity;
+  par.water_density = f->rhow;
+  par.gravity = GRAVITY;
+  if (s->physics.gravity) par.gravity_vec[f->dim - 1] = -GRAVITY;
+  par.viscosity = s->mat.water_viscosity;
+  PP_TRY(rc, pp_flow_create(p, b, &par, s->physics.fracture_flow, &f->flow));
+  const size_t n = (size_t)p->cap;
+  PP_TRY(rc, pp_alloc(n, sizeof(int32_t), (void **)&f->dof, "flow DOF map"));
+  PP_TRY(rc, pp_alloc(n, 1, (void **)&f->fixedp, "pressure conditions"));
+  PP_TRY(rc, pp_alloc(n, 1, (void **)&f->held, "suction limits"));
+  PP_TRY(rc, pp_alloc(n, sizeof(double), (void **)&f->smax, "suction limits"));
+  PP_TRY(rc, pp_alloc(n, sizeof(double), (void **)&f->sink, "boundary fluxes"));
+  double **arr[] = {&f->pr, &f->pn, &f->pstar, &f->Qn, &f->Q, &f->thn, &f->th, &f->Srn, &f->chin, &f->Sr};
+  for (size_t k = 0; k < sizeof arr / sizeof arr[0]; ++k)
+    PP_TRY(rc, pp_alloc(n, sizeof(double), (void **)arr[k], "flow state"));
+
+  /* ---- initial state and boundary conditions */
+  const double area = pow(p->spacing, f->dim - 1);
+  for (pp_idx i = 0; i < p->n; ++i) {
+    if (!porous(f, i)) continue;
+    f->pr[i] = -s->init.suction;
+    for (int g = 0; g < s->nregions; ++g) {
+      if (!(p->regions[i] >> g & 1u)) continue;
+      const pp_region_def *reg = &s->regions[g];
+      if (reg->has & PP_BC_PRESSURE) f->fixedp[i] = 1, f->pr[i] = reg->pressure;
+      if (reg->has & PP_BC_FLUX) f->sink[i] += reg->flux * area / p->vol[i];
+      if (reg->has & PP_BC_EVAPORATION) {
+        f->sink[i] -= reg->evap_flux * area / p->vol[i];
+        f->smax[i] = reg->evap_suction_limit;
+      }
+    }
+  }
+  int64_t nd = 0;
+  for (pp_idx i = 0; i < p->n; ++i) {
+    f->dof[i] = porous(f, i) && !f->fixedp[i] ? (int32_t)nd++ : -1;
+    if (porous(f, i)) f->pore_volume += f->phi * p->vol[i];
+  }
+  f->ndof = nd;
+  PP_TRY(rc, pp_alloc((size_t)nd + 1, sizeof(double), (void **)&f->R, "flow residual"));
+  PP_TRY(rc, pp_alloc((size_t)nd + 1, sizeof(double), (void **)&f->dp, "flow update"));
+  for (pp_idx i = 0; i < p->n; ++i) {
+    if (!porous(f, i)) continue;
+    f->pn[i] = f->pstar[i] = f->pr[i];
+    f->Sr[i] = f->Srn[i] = pp_fluid_saturation(&f->ret, f->pr[i]);
+    f->chin[i] = pp_fluid_storage(&f->ret, f->phi, f->Kw, f->pr[i]);
+    f->st.water_mass += f->rhow * f->phi * f->Sr[i] * p->vol[i];
+  }
+  f->st.water_mass0 = f->st.water_mass;
+  pp_flow_update_conductivity(f->flow, f->pr, NULL, NULL, NULL, f->zeta_fr);
+  pp_flow_rate(f->flow, f->pr, f->Qn);
+  if (nd > 0) {
+    PP_TRY(rc, pp_flow_matrix(f->flow, f->dof, nd, &f->A));
+    f->J = f->A;
+    f->J.val = NULL;
+    PP_TRY(rc, pp_alloc((size_t)f->A.nnz, sizeof(double), (void **)&f->J.val, "flow matrix"));
+    PP_TRY(rc, pp_alloc((size_t)nd, sizeof(int64_t), (void **)&f->diag_at, "flow matrix"));
+    PP_TRY(rc, pp_alloc((size_t)nd, 1, (void **)&f->hdof, "flow matrix"));
+    for (int64_t r = 0; r < nd; ++r) f->diag_at[r] = f->A.ptr[r]; /* diagonal first */
+    PP_TRY(rc, pp_chol_create(&f->chol));
+    PP_TRY(rc, pp_chol_analyse(f->chol, &f->J));
+  }
+  *out = f;
+  return 0;
+fail:
+  pp_flowstep_destroy(&f);
+  return rc;
+}
+
+void pp_flowstep_begin(pp_flowstep *f, double dt) { f->dt = dt; }
+
+void pp_flowstep_q(void *ctx, pp_idx i, double theta, double *q, double *dq) {
+  pp_flowstep *f = ctx;
+  if (!porous(f, i)) {
+    *q = 0.0;
+    *dq = 0.0;
+    return;
+  }
+  double ps, g = 0.0;
+  if (f->fixedp[i] || f->held[i]) {
+    ps = f->pr[i];
+  } else {
+    ps = f->pn[i] + (f->dt * (f->Qn[i] + f->sink[i]) - f->Srn[i] * (theta - f->thn[i])) / f->chin[i];
+    double sr = pp_fluid_saturation(&f->ret, ps), dsr = pp_fluid_dsaturation(&f->ret, ps);
+    g = (sr + ps * dsr) * f->Srn[i] / f->chin[i];
+  }
+  f->pstar[i] = ps;
+  *q = f->p0eff - pp_fluid_saturation(&f->ret, ps) * ps;
+  *dq = g;
+}
+
+void pp_flowstep_initial_q(const pp_flowstep *f, double *q) {
+  for (pp_idx i = 0; i < f->n; ++i)
+    q[i] = porous(f, i) ? f->p0eff - pp_fluid_saturation(&f->ret, f->pr[i]) * f->pr[i] : 0.0;
+}
+
+/* Stage-2 residual at the current pr, into R (free DOFs); returns Σ|R|. */
+static double residual(pp_flowstep *f) {
+  const pp_points *p = f->p;
+  double sum = 0;
+  for (pp_idx i = 0; i < f->n; ++i) {
+    int32_t r = f->dof[i];
+    if (r < 0) continue;
+    f->Sr[i] = pp_fluid_saturation(&f->ret, f->pr[i]);
+    if (f->held[i]) {
+      f->R[r] = 0.0;
+      continue;
+    }
+    double v = p->vol[i] * (f->phi * (f->Sr[i] - f->Srn[i]) +
+                            f->phi * f->Srn[i] * (f->pr[i] - f->pn[i]) / f->Kw +
+                            f->Srn[i] * (f->th[i] - f->thn[i]) + Lterm(f, i) * (f->pr[i] - f->pstar[i]) -
+                            f->dt * (f->Q[i] + f->sink[i]));
+    f->R[r] = v;
+    sum += fabs(v);
+  }
+  return sum;
+}
+
+/* J = Δt A + diag(V (φ S_r' + φ S_r,n / K_w + L)); rows and columns of held points keep only
+ * their diagonal (their update is zero). */
+static void matrix(pp_flowstep *f) {
+  const pp_points *p = f->p;
+  for (int64_t k = 0; k < f->A.nnz; ++k) f->J.val[k] = f->dt * f->A.val[k];
+  for (pp_idx i = 0; i < f->n; ++i) {
+    int32_t r = f->dof[i];
+    if (r < 0) continue;
+    f->hdof[r] = f->held[i];
+    double d = p->vol[i] * (f->phi * pp_fluid_dsaturation(&f->ret, f->pr[i]) +
+                            f->phi * f->Srn[i] / f->Kw + Lterm(f, i));
+    f->J.val[f->diag_at[r]] += d;
+  }
+  for (int64_t r = 0; r < f->ndof; ++r)
+    for (int64_t k = f->J.ptr[r]; k < f->J.ptr[r + 1]; ++k)
+      if (k != f->diag_at[r] && (f->hdof[r] || f->hdof[f->J.col[k]])) f->J.val[k] = 0.0;
+}
+
+int pp_flowstep_solve(pp_flowstep *f, const double *theta, const double *u, const uint8_t *state,
+                      const double *zeta) {
+  const double t0 = now();
+  for (pp_idx i = 0; i < f->n; ++i) {
+    f->th[i] = theta ? theta[i] : 0.0;
+    if (f->dof[i] >= 0 && !f->held[i]) f->pr[i] = f->pstar[i];
+  }
+  const double ref = f->pore_volume;
+  for (int it = 0;; ++it) {
+    pp_flow_update_conductivity(f->flow, f->pr, u, state, zeta, f->zeta_fr);
+    pp_flow_rate(f->flow, f->pr, f->Q);
+    double res = residual(f);
+    if (!isfinite(res))
+      return pp_error_set(PP_ERR_NUMERIC, __FILE__, __LINE__, __func__,
+                          "the flow residual is not finite");
+    /* evaporation limit: a point past its suction limit is held there */
+    int switched = 0;
+    for (pp_idx i = 0; i < f->n; ++i)
+      if (f->smax[i] > 0 && !f->held[i] && f->dof[i] >= 0 && -f->pr[i] >= f->smax[i]) {
+        f->held[i] = 1;
+        f->pr[i] = -f->smax[i];
+        switched = 1;
+        f->st.limited++;
+      }
+    if (switched) continue;
+    if (res <= PICARD_RTOL * ref || f->ndof == 0) {
+      f->st.iterations = it;
+      break;
+    }
+    if (it == PICARD_MAX)
+      return pp_error_set(PP_ERR_NUMERIC, __FILE__, __LINE__, __func__,
+                          "the flow stage did not converge in %d iterations (mass residual %.3g "
+                          "of the pore volume)",
+                          PICARD_MAX, res / ref);
+    PP_CALL(pp_flow_matrix(f->flow, f->dof, f->ndof, &f->A));
+    matrix(f);
+    int rc = -1, iters = 0;
+    double rel = 0;
+    for (int64_t r = 0; r < f->ndof; ++r) f->R[r] = -f->R[r];
+    if (f->have_factor) {
+      memset(f->dp, 0, (size_t)f->ndof * sizeof(double));
+      rc = pp_chol_pcg(f->chol, &f->J, f->R, f->dp, 1e-13, 30, &iters, &rel);
+      if (rc == 0) f->st.pcg_solves++;
+      else pp_error_clear();
+    }
+    if (rc != 0) {
+      PP_CALL(pp_chol_factorise(f->chol, &f->J));
+      f->have_factor = 1;
+      f->st.factorisations++;
+      PP_CALL(pp_chol_solve(f->chol, f->R, f->dp));
+    }
+    for (pp_idx i = 0; i < f->n; ++i) {
+      int32_t r = f->dof[i];
+      if (r >= 0 && !f->held[i]) f->pr[i] += f->dp[r];
+    }
+    f->st.total_iterations++;
+  }
+  f->st.t_solve += now() - t0;
+  return 0;
+}
+
+void pp_flowstep_accept(pp_flowstep *f) {
+  const pp_points *p = f->p;
+  double dw = 0, bw = 0;
+  for (pp_idx i = 0; i < f->n; ++i) {
+    if (!porous(f, i)) continue;
+    /* storage increment, the fixed-stress term counted with it (it stands for the volume
+     * change the split anticipates) */
+    double incr = p->vol[i] * (f->phi * (f->Sr[i] - f->Srn[i]) +
+                               f->phi * f->Srn[i] * (f->pr[i] - f->pn[i]) / f->Kw +
+                               f->Srn[i] * (f->th[i] - f->thn[i]) +
+                               Lterm(f, i) * (f->pr[i] - f->pstar[i]));
+    dw += incr;
+    /* boundary water: Δt Σ V r, plus what a point without an equation exchanged */
+    bw += f->dt * p->vol[i] * f->sink[i];
+    if (f->dof[i] < 0 || f->held[i]) bw += incr - f->dt * p->vol[i] * (f->Q[i] + f->sink[i]);
+  }
+  f->st.water_mass += f->rhow * dw;
+  f->st.boundary_water += f->rhow * bw;
+  for (pp_idx i = 0; i < f->n; ++i) {
+    if (!porous(f, i)) continue;
+    f->pn[i] = f->pr[i];
+    f->thn[i] = f->th[i];
+    f->Srn[i] = f->Sr[i];
+    f->chin[i] = pp_fluid_storage(&f->ret, f->phi, f->Kw, f->pr[i]);
+    f->Qn[i] = f->Q[i];
+  }
+}
+
+void pp_flowstep_undo(pp_flowstep *f) {
+  for (pp_idx i = 0; i < f->n; ++i)
+    if (porous(f, i)) f->pr[i] = f->pn[i], f->pstar[i] = f->pn[i];
+}
+
+const double *pp_flowstep_pressure(const pp_flowstep *f) { return f->pr; }
+const double *pp_flowstep_saturation(const pp_flowstep *f) { return f->Sr; }
+pp_flowstep_stats pp_flowstep_get_stats(const pp_flowstep *f) { return f->st; }
+
+double pp_flowstep_split_gap(const pp_flowstep *f) {
+  double g = 0;
+  for (pp_idx i = 0; i < f->n; ++i)
+    if (porous(f, i)) g = fmax(g, fabs(f->pr[i] - f->pstar[i]));
+  return g;
+}
