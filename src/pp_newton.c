@@ -13,6 +13,7 @@
 #include "periporo/newton.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -44,6 +45,7 @@ struct pp_newton {
   double pcg_extra;     /* CG time beyond one direct solve, since the last factorisation */
   double *F, *r, *du;
   pp_newton_stats st;
+  int debug; /* PERIPORO_DEBUG_NEWTON=1: print residual norms */
 };
 
 static double now(void) {
@@ -133,11 +135,12 @@ int pp_newton_create(const pp_newton_problem *prob, const uint8_t *prescribed,
   pp_newton *nw = calloc(1, sizeof *nw);
   PP_CHECK(nw != NULL, PP_ERR_NOMEM, "out of memory for the Newton solver");
   nw->prob = *prob;
-  nw->opts = (pp_newton_opts){1e-8, 0.0, 20, 1, 40};
+  nw->opts = (pp_newton_opts){1e-8, 0.0, 20, 1, 40, 0};
   if (opts) nw->opts = *opts;
   nw->dim = prob->dim;
   nw->n = prob->n;
   nw->dscale = 1.0;
+  nw->debug = getenv("PERIPORO_DEBUG_NEWTON") != NULL;
   const size_t nd = (size_t)prob->n * (size_t)prob->dim;
   PP_TRY(rc, pp_alloc(nd + 1, sizeof(int32_t), (void **)&nw->dof, "DOF map"));
   PP_TRY(rc, pp_alloc((size_t)prob->n + 1, 1, (void **)&nw->held, "held points"));
@@ -329,6 +332,7 @@ int pp_newton_solve(pp_newton *nw, double *u, double fscale) {
     }
     double nrm = sqrt(nrm2);
     if (it == 0) ref = fmax(nrm, fscale);
+    if (nw->debug) fprintf(stderr, "newton: iteration %d residual %.6e (ref %.3e)\n", it, nrm, ref);
     nw->st.residual = nrm;
     nw->st.worst_dof = wdof;
     if (nrm <= nw->opts.rtol * ref + nw->opts.atol || nw->ndof == 0) {
@@ -337,6 +341,7 @@ int pp_newton_solve(pp_newton *nw, double *u, double fscale) {
     }
     if (it == nw->opts.maxit)
       return dof_error(nw, PP_ERR_NUMERIC, wdof, "Newton did not converge (largest residual)");
+    if (nw->opts.refresh) pp_newton_invalidate(nw); /* a tangent of the current iterate */
     PP_CALL(linear_solve(nw));
     for (size_t k = 0; k < nd; ++k) {
       int32_t r = nw->dof[k];

@@ -39,6 +39,7 @@ typedef struct {
   double *u, *u_save, *u_prev, *fext, *traction_force, *zeta, *work;
   double h_prev; /* length of the last accepted step (0 before the first) */
   double t_now;  /* time of the current accepted state */
+  int ramp;      /* some prescribed displacement grows with time (velocity conditions) */
   /* dynamics (Newmark, average acceleration) */
   int dyn;
   double dt;
@@ -63,6 +64,9 @@ typedef struct {
   pp_run_result *res;
   int quiet;
   pp_flowstep *fs; /* the flow stage (NULL without flow) */
+  FILE *probes;     /* probes.csv, or NULL without probes */
+  pp_idx *probe_pt; /* nearest point of every probe sample */
+  int nsamples;
 } run;
 
 /* ------------------------------------------------------------------ callbacks */
@@ -265,6 +269,59 @@ static int write_fields(run *r, double t) {
   return 0;
 }
 
+/* Probe samples: every probe point, or `points` equally spaced points of a probe line, each
+ * read at its nearest lattice point (the sample's own coordinates are written too). */
+static int open_probes(run *r) {
+  const pp_scene *s = r->s;
+  if (s->nprobes == 0) return 0;
+  int total = 0;
+  for (int q = 0; q < s->nprobes; ++q) total += s->probes[q].points;
+  PP_CALL(pp_alloc((size_t)total + 1, sizeof(pp_idx), (void **)&r->probe_pt, "probes"));
+  int at = 0;
+  for (int q = 0; q < s->nprobes; ++q) {
+    const pp_probe_def *pr = &s->probes[q];
+    for (int k = 0; k < pr->points; ++k, ++at) {
+      double w = pr->points > 1 ? (double)k / (pr->points - 1) : 0.0, c[3];
+      for (int d = 0; d < 3; ++d) c[d] = pr->a[d] + w * (pr->b[d] - pr->a[d]);
+      double best = INFINITY;
+      for (pp_idx i = 0; i < r->n; ++i) {
+        double d2 = 0;
+        for (int d = 0; d < r->dim; ++d) d2 += (r->p->x[d][i] - c[d]) * (r->p->x[d][i] - c[d]);
+        if (d2 < best) best = d2, r->probe_pt[at] = i;
+      }
+    }
+  }
+  r->nsamples = total;
+  char path[1200];
+  snprintf(path, sizeof path, "%s/probes.csv", r->dir);
+  r->probes = fopen(path, "w");
+  PP_CHECK(r->probes != NULL, PP_ERR_IO, "cannot write %s; check the output folder", path);
+  fprintf(r->probes, "time,probe,x,y%s,p,suction,S_r,u_x,u_y%s,damage\n", r->dim == 3 ? ",z" : "",
+          r->dim == 3 ? ",u_z" : "");
+  return 0;
+}
+
+static int write_probes(run *r, double t) {
+  if (!r->probes) return 0;
+  const double *fp = r->fs ? pp_flowstep_pressure(r->fs) : NULL;
+  const double *fs = r->fs ? pp_flowstep_saturation(r->fs) : NULL;
+  int at = 0;
+  for (int q = 0; q < r->s->nprobes; ++q)
+    for (int k = 0; k < r->s->probes[q].points; ++k, ++at) {
+      pp_idx i = r->probe_pt[at];
+      int por = fp && (r->p->flags[i] & PP_PT_POROUS);
+      double pv = por ? fp[i] : 0.0;
+      fprintf(r->probes, "%.17g,%s", t, r->s->probes[q].name);
+      for (int d = 0; d < r->dim; ++d) fprintf(r->probes, ",%.17g", r->p->x[d][i]);
+      fprintf(r->probes, ",%.17g,%.17g,%.17g", pv, pv < 0 ? -pv : 0.0, por ? fs[i] : 0.0);
+      for (int d = 0; d < r->dim; ++d) fprintf(r->probes, ",%.17g", r->u[(size_t)i * r->dim + d]);
+      fprintf(r->probes, ",%.17g\n", r->zeta[i]);
+    }
+  PP_CHECK(fflush(r->probes) == 0 && !ferror(r->probes), PP_ERR_IO,
+           "cannot append to %s/probes.csv; free disk space", r->dir);
+  return 0;
+}
+
 static int open_history(run *r) {
   char path[1200];
   snprintf(path, sizeof path, "%s/history.csv", r->dir);
@@ -369,9 +426,9 @@ static int try_step(run *r, double t, double fscale, int follow_cascade, int *it
   *its = *resolves = 0;
   *broken = 0;
   r->nundo = 0;
-  /* predictor: linear extrapolation of the last step (exact for a linear response under a
-   * steady load rate, so an elastic step then needs no linear solve at all) */
-  if (r->h_prev > 0 && !r->dyn) {
+  /* predictor: linear extrapolation of the last step when the load ramps (exact for a
+   * linear response under a steady load rate: an elastic step then needs no linear solve) */
+  if (r->h_prev > 0 && !r->dyn && r->ramp) {
     const double w = (t - r->t_now) / r->h_prev;
     for (size_t k = 0; k < r->nd; ++k) r->u[k] += w * (r->u[k] - r->u_prev[k]);
   }
@@ -430,6 +487,8 @@ static void run_free(run *r) {
   free(r->out_t);
   free(r->out_name);
   if (r->hist) fclose(r->hist);
+  if (r->probes) fclose(r->probes);
+  free(r->probe_pt);
 }
 
 static int setup(run *r) {
@@ -472,6 +531,7 @@ static int setup(run *r) {
       moving |= (reg->vel_comp[a] && reg->vel[a] != 0) || (reg->disp_comp[a] && reg->disp[a] != 0) ||
               ((reg->has & PP_BC_TRACTION) && reg->traction[a] != 0);
     if (moving && r->main_load < 0) r->main_load = g;
+    for (int a = 0; a < r->dim; ++a) r->ramp |= reg->vel_comp[a] && reg->vel[a] != 0;
     for (pp_idx i = 0; i < r->n; ++i)
       if (r->p->regions[i] >> g & 1u)
         for (int a = 0; a < r->dim; ++a)
@@ -501,8 +561,9 @@ static int setup(run *r) {
         if (r->pattern.col[e] == i) r->diag_at[i] = (int32_t)(e - r->pattern.ptr[i]);
   }
   pp_newton_problem prob = {r, r->dim, r->n, &r->pattern, cb_residual, cb_prepare, cb_tangent_row};
+  /* with flow the undrained stiffening makes the tangent depend on u (and on the step) */
   pp_newton_opts opts = {s->solver.tolerance, 0.0, s->solver.max_iterations,
-                         s->solver.reuse_factor, s->solver.pcg_max_iterations};
+                         s->solver.reuse_factor, s->solver.pcg_max_iterations, r->fs != NULL};
   PP_CALL(pp_newton_create(&prob, r->presc, &opts, &r->nw));
   int64_t pieces = 0, held = update_support(r, &pieces);
   PP_CHECK(held < r->n || r->n == 0, PP_ERR_INPUT,
@@ -540,9 +601,11 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
   PP_TRY(rc, pp_output_mkdir(r->dir));
   res->started = 1;
   PP_TRY(rc, open_history(r));
+  PP_TRY(rc, open_probes(r));
   {
     double t0 = pp_wtime();
     PP_TRY(rc, write_fields(r, 0.0));
+    PP_TRY(rc, write_probes(r, 0.0));
     res->wall_output += pp_wtime() - t0;
   }
   /* force scale for the convergence test: a strain of 1e-6 on one point's bonds */
@@ -626,6 +689,7 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
     if (next_out < s->output.ntimes && fabs(s->output.times[next_out] - t) <= tiny) {
       double t0 = pp_wtime();
       PP_TRY(rc, write_fields(r, t));
+      PP_TRY(rc, write_probes(r, t));
       res->wall_output += pp_wtime() - t0;
       ++next_out;
     }

@@ -54,6 +54,7 @@ typedef struct {
   int maxit;      /**< Newton iterations per solve (default 20) */
   int reuse;      /**< try CG with the stale factor before refactorising (default 1) */
   int pcg_maxit;  /**< CG iterations before giving up on the stale factor (default 40) */
+  int refresh;    /**< the tangent depends on u: reassemble it at every iteration (default 0) */
 } pp_newton_opts;
 
 typedef struct {

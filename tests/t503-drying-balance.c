@@ -1,0 +1,77 @@
+/*
+ * t503-drying-balance — the flow stage conserves water over a whole drying run.
+ *
+ * The shipped 1D drying column (rigid skeleton, evaporation 1e-7 m/s on its 4 mm top face,
+ * impermeable elsewhere) for one hour.  Asserted:
+ *  - balance: water_mass(end) − water_mass(0) − boundary_water within 1e-10 of the stored
+ *    water (MODEL.md: storage increments and boundary fluxes close to round-off each step);
+ *  - the water that left equals the prescribed flux × face width × time × ρ_w
+ *    (1e-7 × 0.004 × 3600 × 1000 = 1.44e-3 kg per metre) to 1e-9 relative, while the surface
+ *    stays below its suction limit (it does for this hour);
+ *  - at the end suction rises monotonically towards the drying face along the probe axis.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+
+#include "check.h"
+
+static char buf[1 << 20];
+
+static double json_num(const char *key) {
+  char pat[128];
+  snprintf(pat, sizeof pat, "\"%s\": ", key);
+  const char *at = strstr(buf, pat);
+  return at ? atof(at + strlen(pat)) : NAN;
+}
+
+int main(int argc, char **argv) {
+  if (argc < 2) return 1;
+  char dir[] = "/tmp/periporo-t503-XXXXXX", cmd[4096], path[1200];
+  CHECK(mkdtemp(dir) != NULL, "mkdtemp");
+  snprintf(cmd, sizeof cmd, "%s run ../inputs/drying_column_1d.yaml --quiet -o %s/out > /dev/null 2>&1",
+           argv[1], dir);
+  int st = system(cmd);
+  CHECK(WIFEXITED(st) && WEXITSTATUS(st) == 0, "run failed");
+  snprintf(path, sizeof path, "%s/out/summary.json", dir);
+  FILE *f = fopen(path, "r");
+  size_t n = f ? fread(buf, 1, sizeof buf - 1, f) : 0;
+  buf[n] = '\0';
+  if (f) fclose(f);
+  const double water = json_num("water_mass"), bw = json_num("boundary_water");
+  const double err = json_num("water_balance_error");
+  printf("water %.10g kg/m, entered %.10g kg/m, balance error %.3g kg/m\n", water, bw, err);
+  CHECK(water > 0, "no water mass");
+  CHECK(fabs(err) <= 1e-10 * water, "balance error %g of %g", err, water);
+  const double expect = -1e-7 * 0.004 * 3600 * 1000;
+  CHECK(fabs(bw - expect) <= 1e-9 * fabs(expect), "boundary water %.12g vs %.12g", bw, expect);
+  /* suction profile at the end, bottom to top */
+  snprintf(path, sizeof path, "%s/out/probes.csv", dir);
+  f = fopen(path, "r");
+  CHECK(f != NULL, "no probes.csv");
+  double last = -1, y = -1;
+  int rows = 0, bad = 0;
+  char line[4096];
+  while (f && fgets(line, sizeof line, f)) {
+    if (strncmp(line, "3600,", 5) != 0) continue;
+    char *tok = strtok(line, ",");
+    double v[8];
+    int c = 0;
+    while (tok && c < 8) v[c++] = atof(tok), tok = strtok(NULL, ",");
+    /* time,probe,x,y,p,suction,... : probe name parses as 0 */
+    if (v[3] < y) bad++;
+    if (v[5] < last) bad++;
+    y = v[3];
+    last = v[5];
+    ++rows;
+  }
+  if (f) fclose(f);
+  CHECK_EQ(rows, 24);
+  CHECK_EQ(bad, 0);
+  CHECK(last > 1e5, "surface suction %g did not rise above the initial 100 kPa", last);
+  snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+  if (system(cmd) != 0) fprintf(stderr, "could not remove %s\n", dir);
+  return check_status("t503-drying-balance");
+}
