@@ -426,9 +426,10 @@ static int try_step(run *r, double t, double fscale, int follow_cascade, int *it
   *its = *resolves = 0;
   *broken = 0;
   r->nundo = 0;
-  /* predictor: linear extrapolation of the last step when the load ramps (exact for a
+  /* predictor: linear extrapolation of the last step when the load ramps or the pore water
+   * moves (consolidation follows the flux the predictor carries; exact for a
    * linear response under a steady load rate: an elastic step then needs no linear solve) */
-  if (r->h_prev > 0 && !r->dyn && r->ramp) {
+  if (r->h_prev > 0 && !r->dyn && (r->ramp || r->fs)) {
     const double w = (t - r->t_now) / r->h_prev;
     for (size_t k = 0; k < r->nd; ++k) r->u[k] += w * (r->u[k] - r->u_prev[k]);
   }
