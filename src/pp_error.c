@@ -35,6 +35,10 @@ int pp_error_set(int code, const char *file, int line, const char *func, const c
   va_start(ap, fmt);
   vsnprintf(err_msg, MSG_MAX, fmt, ap);
   va_end(ap);
+  /* a message is one line: control characters quoted from the input (a newline or carriage
+   * return inside a scene value or a --set) become '?' */
+  for (char *c = err_msg; *c; ++c)
+    if ((unsigned char)*c < 0x20 || *c == 0x7f) *c = '?';
   err_code = code;
   err_trace[0] = '\0';
   trace_append(file, line, func);
