@@ -15,6 +15,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #define MSG_MAX 2048
 #define TRACE_MAX 4096
@@ -118,4 +119,10 @@ int pp_alloc(size_t count, size_t size, void **out, const char *what) {
 
 int pp_alloc_raw(size_t count, size_t size, void **out, const char *what) {
   return alloc_impl(count, size, out, what, 0);
+}
+
+double pp_wtime(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }

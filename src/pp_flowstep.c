@@ -10,7 +10,6 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "periporo/cholesky.h"
 #include "periporo/error.h"
@@ -43,12 +42,6 @@ struct pp_flowstep {
   int have_factor;
   pp_flowstep_stats st;
 };
-
-static double now(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 void pp_flowstep_destroy(pp_flowstep **pf) {
   if (!pf || !*pf) return;
@@ -238,7 +231,7 @@ static void matrix(pp_flowstep *f) {
 
 int pp_flowstep_solve(pp_flowstep *f, const double *theta, const double *u, const uint8_t *state,
                       const double *zeta) {
-  const double t0 = now();
+  const double t0 = pp_wtime();
   for (pp_idx i = 0; i < f->n; ++i) {
     f->th[i] = theta ? theta[i] : 0.0;
     if (f->dof[i] >= 0 && !f->held[i]) f->pr[i] = f->pstar[i];
@@ -293,7 +286,7 @@ int pp_flowstep_solve(pp_flowstep *f, const double *theta, const double *u, cons
     }
     f->st.total_iterations++;
   }
-  f->st.t_solve += now() - t0;
+  f->st.t_solve += pp_wtime() - t0;
   return 0;
 }
 

@@ -4,16 +4,9 @@
 #include "periporo/model.h"
 
 #include <stdlib.h>
-#include <time.h>
 
 #include "periporo/csr.h"
 #include "periporo/error.h"
-
-double pp_wtime(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 void pp_model_destroy(pp_model **pm) {
   if (!pm || !*pm) return;

@@ -16,7 +16,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -47,12 +46,6 @@ struct pp_newton {
   pp_newton_stats st;
   int debug; /* PERIPORO_DEBUG_NEWTON=1: print residual norms */
 };
-
-static double now(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 void pp_newton_destroy(pp_newton **pn) {
   if (!pn || !*pn) return;
@@ -189,7 +182,7 @@ pp_chol_stats pp_newton_chol_stats(const pp_newton *nw) {
 
 /* Values of K from the callback's point blocks; held rows/columns become identity. */
 static int assemble(pp_newton *nw) {
-  double t0 = now();
+  double t0 = pp_wtime();
   const pp_csr *P = nw->prob.pattern;
   const int dim = nw->dim, d2 = dim * dim;
   const pp_idx n = nw->n;
@@ -246,7 +239,7 @@ static int assemble(pp_newton *nw) {
   nw->tangent_valid = 1;
   nw->factor_current = 0;
   nw->st.assemblies++;
-  nw->st.t_assembly += now() - t0;
+  nw->st.t_assembly += pp_wtime() - t0;
   return 0;
 }
 
@@ -258,9 +251,9 @@ static int dof_error(const pp_newton *nw, int code, int64_t dof, const char *wha
 }
 
 static int factorise(pp_newton *nw) {
-  double t0 = now();
+  double t0 = pp_wtime();
   int rc = pp_chol_factorise(nw->chol, &nw->K);
-  nw->st.t_factorise += now() - t0;
+  nw->st.t_factorise += pp_wtime() - t0;
   if (rc == PP_ERR_NOT_SPD) {
     pp_error_clear();
     return dof_error(nw, PP_ERR_NOT_SPD, pp_chol_minor(nw->chol),
@@ -270,7 +263,7 @@ static int factorise(pp_newton *nw) {
   PP_CALL(rc);
   nw->have_factor = 1;
   nw->factor_current = 1;
-  nw->t_fact_last = now() - t0;
+  nw->t_fact_last = pp_wtime() - t0;
   nw->pcg_extra = 0;
   nw->st.factorisations++;
   return 0;
@@ -282,7 +275,7 @@ static int factorise(pp_newton *nw) {
  * rule: never more than twice the better of the two choices made in hindsight). */
 static int linear_solve(pp_newton *nw) {
   if (!nw->tangent_valid) PP_CALL(assemble(nw));
-  double t0 = now();
+  double t0 = pp_wtime();
   if (!nw->factor_current && nw->have_factor && nw->opts.reuse &&
       nw->pcg_extra < nw->t_fact_last) {
     int it = 0;
@@ -291,19 +284,19 @@ static int linear_solve(pp_newton *nw) {
     int rc = pp_chol_pcg(nw->chol, &nw->K, nw->r, nw->du, 1e-3 * nw->opts.rtol, nw->opts.pcg_maxit,
                          &it, &rel);
     nw->st.pcg_iterations += it;
-    nw->pcg_extra += fmax(0.0, now() - t0 - nw->t_direct_last);
+    nw->pcg_extra += fmax(0.0, pp_wtime() - t0 - nw->t_direct_last);
     if (rc == 0) {
       nw->st.pcg_solves++;
-      nw->st.t_solve += now() - t0;
+      nw->st.t_solve += pp_wtime() - t0;
       return 0;
     }
     pp_error_clear(); /* the stale factor is too far off: refactorise */
   }
-  nw->st.t_solve += now() - t0; /* CG attempts and assembly above count as solve time */
+  nw->st.t_solve += pp_wtime() - t0; /* CG attempts and assembly above count as solve time */
   if (!nw->factor_current) PP_CALL(factorise(nw));
-  double t1 = now();
+  double t1 = pp_wtime();
   PP_CALL(pp_chol_solve(nw->chol, nw->r, nw->du));
-  nw->t_direct_last = now() - t1;
+  nw->t_direct_last = pp_wtime() - t1;
   nw->st.direct_solves++;
   nw->st.t_solve += nw->t_direct_last;
   return 0;
@@ -315,9 +308,9 @@ int pp_newton_solve(pp_newton *nw, double *u, double fscale) {
   double ref = 0;
   nw->st.iterations = 0;
   for (int it = 0;; ++it) {
-    double t0 = now();
+    double t0 = pp_wtime();
     nw->prob.residual(nw->prob.ctx, u, nw->F);
-    nw->st.t_residual += now() - t0;
+    nw->st.t_residual += pp_wtime() - t0;
     /* gather the free residual, its norm and the worst entry */
     double nrm2 = 0, worst = -1;
     int64_t wdof = -1;

@@ -51,6 +51,15 @@ static inline double inv_x2(const pp_solid *s, int64_t k) {
   return 1.0 / (x * x);
 }
 
+/* ξ·η of the bond i → j (ξ = x_j − x_i, η = u_j − u_i; u point-major). */
+static inline double bond_dot(const double *X, const double *Y, const double *Z, const double *u,
+                              pp_idx i, pp_idx j, int dim) {
+  double dot = (X[j] - X[i]) * (u[(size_t)j * dim] - u[(size_t)i * dim]) +
+               (Y[j] - Y[i]) * (u[(size_t)j * dim + 1] - u[(size_t)i * dim + 1]);
+  if (Z) dot += (Z[j] - Z[i]) * (u[(size_t)j * 3 + 2] - u[(size_t)i * 3 + 2]);
+  return dot;
+}
+
 static inline int intact(const pp_solid *s, int64_t k) {
   return !s->state || !(s->state[k] & PP_BOND_BROKEN);
 }
@@ -130,10 +139,7 @@ void pp_solid_force(pp_solid *s, const double *u, double *f) {
     for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
       if (!intact(s, k)) continue;
       const pp_idx j = b->j[k];
-      double dot = (X[j] - X[i]) * (u[(size_t)j * dim] - u[(size_t)i * dim]) +
-                   (Y[j] - Y[i]) * (u[(size_t)j * dim + 1] - u[(size_t)i * dim + 1]);
-      if (Z) dot += (Z[j] - Z[i]) * (u[(size_t)j * 3 + 2] - u[(size_t)i * 3 + 2]);
-      acc += pp_bond_vfrac(b, k) * p->vol[j] * dot;
+      acc += pp_bond_vfrac(b, k) * p->vol[j] * bond_dot(X, Y, Z, u, i, j, dim);
     }
     double th = s->m[i] > 0 ? dim * acc / s->m[i] : 0.0;
     s->theta[i] = th;
@@ -156,9 +162,7 @@ void pp_solid_force(pp_solid *s, const double *u, double *f) {
       if (!intact(s, k)) continue;
       const pp_idx j = b->j[k];
       const double ex = X[j] - X[i], ey = Y[j] - Y[i], ez = Z ? Z[j] - Z[i] : 0.0;
-      double dot = ex * (u[(size_t)j * dim] - u[(size_t)i * dim]) +
-                   ey * (u[(size_t)j * dim + 1] - u[(size_t)i * dim + 1]);
-      if (Z) dot += ez * (u[(size_t)j * 3 + 2] - u[(size_t)i * 3 + 2]);
+      const double dot = bond_dot(X, Y, Z, u, i, j, dim);
       const double w = pp_bond_vfrac(b, k) * p->vol[j];
       const double coef = w * ((si + s->s[j]) + (bi + s->bcoef[j]) * dot * inv_x2(s, k));
       fx += coef * ex;

@@ -106,6 +106,9 @@ int pp_alloc(size_t count, size_t size, void **out, const char *what);
 /** As pp_alloc, without zero-filling (for arrays that are written completely first). */
 int pp_alloc_raw(size_t count, size_t size, void **out, const char *what);
 
+/** Wall-clock seconds since an arbitrary origin (monotonic clock). */
+double pp_wtime(void);
+
 #ifdef __cplusplus
 }
 #endif

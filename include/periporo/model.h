@@ -67,9 +67,6 @@ int pp_model_build(const pp_scene *scene, int predict, pp_model **out);
 /** Free; accepts NULL and nulls *m. */
 void pp_model_destroy(pp_model **m);
 
-/** Wall-clock seconds since an arbitrary origin (monotonic). */
-double pp_wtime(void);
-
 #ifdef __cplusplus
 }
 #endif
