@@ -19,6 +19,9 @@ deps = [cc.find_library('m', required: false)]
 omp = dependency('openmp', required: get_option('openmp'))
 if omp.found()
   deps += omp
+else
+  # the pragmas stay in the code; without OpenMP they are (correctly) ignored
+  add_project_arguments('-Wno-unknown-pragmas', language: ['c', 'cpp'])
 endif
 
 yaml = dependency('yaml-0.1')

@@ -86,6 +86,34 @@ int pp_crack_cuts(const pp_crack *c, const double *p, const double *q) {
   return al >= -CUT_TOL && al <= 1 + CUT_TOL && be >= -CUT_TOL && be <= 1 + CUT_TOL;
 }
 
+double pp_crack_distance(const pp_crack *c, const double *x) {
+  if (c->dim == 2) { /* segment a→b */
+    double d[2] = {c->b[0] - c->a[0], c->b[1] - c->a[1]}, w[2] = {x[0] - c->a[0], x[1] - c->a[1]};
+    double l2 = d[0] * d[0] + d[1] * d[1], t = l2 > 0 ? (w[0] * d[0] + w[1] * d[1]) / l2 : 0.0;
+    t = t < 0 ? 0 : (t > 1 ? 1 : t);
+    double ex = w[0] - t * d[0], ey = w[1] - t * d[1];
+    return sqrt(ex * ex + ey * ey);
+  }
+  /* rectangle (parallelogram) o + α e1 + β e2, α, β ∈ [0, 1]: project, clamp */
+  const double *o = c->a, *e1 = c->b, *e2 = c->c;
+  double w[3], g11 = 0, g12 = 0, g22 = 0, r1 = 0, r2 = 0;
+  for (int d = 0; d < 3; ++d) {
+    w[d] = x[d] - o[d];
+    g11 += e1[d] * e1[d], g12 += e1[d] * e2[d], g22 += e2[d] * e2[d];
+    r1 += w[d] * e1[d], r2 += w[d] * e2[d];
+  }
+  double det = g11 * g22 - g12 * g12;
+  double al = det > 0 ? (r1 * g22 - r2 * g12) / det : 0, be = det > 0 ? (r2 * g11 - r1 * g12) / det : 0;
+  al = al < 0 ? 0 : (al > 1 ? 1 : al);
+  be = be < 0 ? 0 : (be > 1 ? 1 : be);
+  double e = 0;
+  for (int d = 0; d < 3; ++d) {
+    double v = w[d] - al * e1[d] - be * e2[d];
+    e += v * v;
+  }
+  return sqrt(e);
+}
+
 /* Is point x within distance r of the crack's bounding box (a cheap, conservative filter)? */
 static int near_crack(const pp_crack *c, const double *x, double r) {
   for (int d = 0; d < c->dim; ++d) {

@@ -3,6 +3,7 @@
  */
 #include "periporo/model.h"
 
+#include <stdio.h>
 #include <stdlib.h>
 
 #include "periporo/csr.h"
@@ -104,6 +105,22 @@ int pp_model_build(const pp_scene *s, int want_sizes, pp_model **out) {
   PP_TRY(rc, pp_bonds_build(m->points, m->cells, horizon, s->disc.partial_volume, cracks,
                             s->ncracks, &m->bonds));
   double t3 = pp_wtime();
+  /* a pre-crack through a lattice point would cut all of that point's bonds across it */
+  for (int c = 0; c < s->ncracks; ++c)
+    for (pp_idx i = 0; i < m->points->n; ++i) {
+      double x[3] = {m->points->x[0][i], m->points->x[1][i],
+                     s->dim == 3 ? m->points->x[2][i] : 0.0};
+      if (pp_crack_distance(&cracks[c], x) <= 1e-6 * s->disc.spacing) {
+        char at[96];
+        if (s->dim == 3) snprintf(at, sizeof at, "(%g, %g, %g)", x[0], x[1], x[2]);
+        else snprintf(at, sizeof at, "(%g, %g)", x[0], x[1]);
+        rc = pp_scene_error_at(s->cracks[c].src,
+                               "pre-crack '%s' passes through the lattice point %s m; move it "
+                               "off the lattice, e.g. by half a spacing",
+                               s->cracks[c].name, at);
+        goto fail;
+      }
+    }
   if (s->ncracks > 0 && m->bonds->ncut == 0) {
     rc = pp_scene_error_at(s->cracks[0].src,
                            "pre-crack '%s' cuts no bond; make it longer than the spacing or move "

@@ -324,7 +324,7 @@ int main(int argc, char **argv) {
       char path[1400];
       snprintf(path, sizeof path, "%s/%s", full, e->d_name);
       long long sz = file_size(path);
-      CHECK(sz < 512, "disk full: %s has %lld bytes, over the limit", e->d_name, sz);
+      CHECK(sz <= 512, "disk full: %s has %lld bytes, over the limit", e->d_name, sz);
       FILE *f = fopen(path, "rb");
       int last = EOF;
       if (f && sz > 0 && fseek(f, -1, SEEK_END) == 0) last = fgetc(f);

@@ -91,6 +91,9 @@ int pp_bonds_build_ref(const pp_points *p, double horizon, pp_partial_volume par
 /** Does the bond segment p→q cross the pre-crack (closed test, symmetric in p and q)? */
 int pp_crack_cuts(const pp_crack *c, const double *p, const double *q);
 
+/** Distance (m) from point x to the pre-crack (segment in 2D, rectangle in 3D). */
+double pp_crack_distance(const pp_crack *c, const double *x);
+
 /** Reference length |ξ| of bond b, m. */
 static inline double pp_bond_len(const pp_bonds *b, int64_t k) {
   return b->cls ? b->cls_len[b->cls[k]] : (double)b->len[k];

@@ -335,11 +335,16 @@ static int cmd_run(const options *o) {
   }
   char reason[2048] = "";
   if (run_rc < 0) snprintf(reason, sizeof reason, "%s", pp_error_message());
-  /* the summary is written whether or not the run completed */
+  /* the summary is written whether or not the run completed; when the run failed, its
+   * error is the one reported (a full disk fails the summary too) */
   summary = summary_text(s, m, &res, pp_wtime() - t0);
-  if (!summary) PP_FAIL(rc, PP_ERR_NOMEM, "out of memory writing the summary");
   snprintf(buf, sizeof buf, "%s/summary.json", dir);
-  PP_TRY(rc, pp_output_text(buf, summary));
+  int sum_rc = summary ? pp_output_text(buf, summary) : PP_ERR_NOMEM;
+  if (run_rc >= 0 && sum_rc < 0) {
+    rc = summary ? sum_rc : pp_error_set(PP_ERR_NOMEM, __FILE__, __LINE__, __func__,
+                                         "out of memory writing the summary");
+    goto fail;
+  }
   if (run_rc < 0) {
     rc = pp_error_set(run_rc, __FILE__, __LINE__, __func__, "%s (results so far are in %s/)", reason, dir);
     goto fail;

@@ -1,0 +1,66 @@
+# Oblique (wing) crack — the paper's 2D example ("Oblique crack propagation"): a square
+# plane-strain specimen with a centred pre-crack, pulled apart at two opposite corners.
+#
+# Points: 141 x 141 = 19,881 at 1 mm (the paper's "20,000").  Values the paper gives:
+# rho_s, K, mu, phi, rho_w, k_w, n, s_a, s_0 = 50 kPa, p'_0 = -50 kPa, 10 nm/s, 3000 s at
+# dt = 0.5 s, impermeable boundaries.  Our choices where it is silent:
+#  - pre-crack: 30 mm at 45 degrees to the loading diagonal (so along x), centred in x and
+#    half a spacing above the centre row (y = 71 mm), so no point lies on it;
+#  - loading regions: 5 x 5 mm corner squares, moved apart along the diagonal;
+#  - critical stretch: provisional, to be calibrated so that cracks grow between the paper's
+#    snapshots at u = 0.021, 0.025 and 0.027 mm;
+#  - bonds within 6 mm of the loading regions never break (no crushing of the grips);
+#  - physics.flow is off for now: the run is the dry solid with the pore water frozen at its
+#    initial state (q = p'_0 + S_r(s_0) s_0 in every bond) until the coupled flow step lands.
+name: oblique_crack_2d
+dimension: 2
+
+physics:
+  mechanics: true
+  flow: false
+  fracture: true
+
+geometry:
+  boxes:
+    specimen: {min: [0 mm, 0 mm], max: [141 mm, 141 mm]}
+  precracks:
+    centre: {from: [55.5 mm, 71 mm], to: [85.5 mm, 71 mm]}
+
+discretization:
+  spacing: 1 mm
+  horizon_ratio: 3.05
+
+material:
+  density: 2000 kg/m^3
+  bulk_modulus: 70e4 kPa
+  shear_modulus: 15e4 kPa
+  porosity: 0.33
+  water_density: 1000 kg/m^3
+  hydraulic_conductivity: 1e-8 m/s
+  retention:
+    n: 1.785
+    air_entry: 500 kPa
+  fracture:
+    critical_stretch: 5e-4
+    stretch: kinematic
+
+initial:
+  suction: 50 kPa
+  effective_stress: -50 kPa
+
+boundary:
+  load_low:
+    box: {min: [0 mm, 0 mm], max: [5 mm, 5 mm]}
+    velocity: [-10 nm/s, -10 nm/s]
+    unbreakable: 6 mm
+  load_high:
+    box: {min: [136 mm, 136 mm], max: [141 mm, 141 mm]}
+    velocity: [10 nm/s, 10 nm/s]
+    unbreakable: 6 mm
+
+time:
+  end: 3000 s
+  step: 0.5 s
+
+output:
+  times: [2100 s, 2500 s, 2700 s, 3000 s]
