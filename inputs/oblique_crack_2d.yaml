@@ -4,8 +4,9 @@
 # Points: 141 x 141 = 19,881 at 1 mm (the paper's "20,000").  Values the paper gives:
 # rho_s, K, mu, phi, rho_w, k_w, n, s_a, s_0 = 50 kPa, p'_0 = -50 kPa, 10 nm/s, 3000 s at
 # dt = 0.5 s, impermeable boundaries.  Our choices where it is silent:
-#  - pre-crack: 30 mm at 45 degrees to the loading diagonal (so along x), centred in x and
-#    half a spacing above the centre row (y = 71 mm), so no point lies on it;
+#  - pre-crack: 30 mm at 45 degrees to the loading diagonal (so along x), 0.1 mm off the
+#    centre (70.6 mm) in both directions, so that no lattice point lies on it at any of the
+#    spacings 0.25, 0.5, 1, 2, 3 mm;
 #  - loading regions: 10 x 10 mm corner squares, moved apart along the diagonal;
 #  - critical stretch: provisional, to be calibrated so that cracks grow between the paper's
 #    snapshots at u = 0.021, 0.025 and 0.027 mm;
@@ -25,7 +26,7 @@ geometry:
   boxes:
     specimen: {min: [0 mm, 0 mm], max: [141 mm, 141 mm]}
   precracks:
-    centre: {from: [55.5 mm, 71 mm], to: [85.5 mm, 71 mm]}
+    centre: {from: [55.6 mm, 70.6 mm], to: [85.6 mm, 70.6 mm]}
 
 discretization:
   spacing: 1 mm
