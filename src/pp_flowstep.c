@@ -34,7 +34,7 @@ struct pp_flowstep {
   uint8_t *held;   /* at the evaporation suction limit */
   double *smax;    /* suction limit per point (0: none) */
   double *sink;    /* r_i, 1/s */
-  double *pr, *pn, *pstar, *Qn, *Q, *thn, *th, *Srn, *chin, *Sr, *R, *dp;
+  double *pr, *pn, *pstar, *Qn, *Qp, *Q, *thn, *th, *Srn, *chin, *Sr, *R, *dp;
   pp_csr A, J;
   int64_t *diag_at; /* position of each DOF row's diagonal */
   uint8_t *hdof;    /* held flag per DOF */
@@ -52,7 +52,7 @@ void pp_flowstep_destroy(pp_flowstep **pf) {
   free(f->held);
   free(f->smax);
   free(f->sink);
-  double **arr[] = {&f->pr, &f->pn, &f->pstar, &f->Qn, &f->Q, &f->thn, &f->th,
+  double **arr[] = {&f->pr, &f->pn, &f->pstar, &f->Qn, &f->Qp, &f->Q, &f->thn, &f->th,
                     &f->Srn, &f->chin, &f->Sr, &f->R, &f->dp};
   for (size_t k = 0; k < sizeof arr / sizeof arr[0]; ++k) free(*arr[k]);
   free(f->J.val); /* J shares A's pattern */
@@ -106,7 +106,7 @@ int pp_flowstep_create(const pp_scene *s, const pp_points *p, const pp_bonds *b,
   PP_TRY(rc, pp_alloc(n, 1, (void **)&f->held, "suction limits"));
   PP_TRY(rc, pp_alloc(n, sizeof(double), (void **)&f->smax, "suction limits"));
   PP_TRY(rc, pp_alloc(n, sizeof(double), (void **)&f->sink, "boundary fluxes"));
-  double **arr[] = {&f->pr, &f->pn, &f->pstar, &f->Qn, &f->Q, &f->thn, &f->th, &f->Srn, &f->chin, &f->Sr};
+  double **arr[] = {&f->pr, &f->pn, &f->pstar, &f->Qn, &f->Qp, &f->Q, &f->thn, &f->th, &f->Srn, &f->chin, &f->Sr};
   for (size_t k = 0; k < sizeof arr / sizeof arr[0]; ++k)
     PP_TRY(rc, pp_alloc(n, sizeof(double), (void **)arr[k], "flow state"));
 
@@ -144,6 +144,7 @@ int pp_flowstep_create(const pp_scene *s, const pp_points *p, const pp_bonds *b,
   f->st.water_mass0 = f->st.water_mass;
   pp_flow_update_conductivity(f->flow, f->pr, NULL, NULL, NULL, f->zeta_fr);
   pp_flow_rate(f->flow, f->pr, f->Qn);
+  memcpy(f->Qp, f->Qn, n * sizeof(double));
   if (nd > 0) {
     PP_TRY(rc, pp_flow_matrix(f->flow, f->dof, nd, &f->A));
     f->J = f->A;
@@ -162,7 +163,14 @@ fail:
   return rc;
 }
 
-void pp_flowstep_begin(pp_flowstep *f, double dt) { f->dt = dt; }
+void pp_flowstep_begin(pp_flowstep *f, double dt) {
+  f->dt = dt;
+  memcpy(f->Qp, f->Qn, (size_t)f->n * sizeof(double)); /* the predictor's inflow: Q_n */
+}
+
+void pp_flowstep_iterate(pp_flowstep *f) {
+  memcpy(f->Qp, f->Q, (size_t)f->n * sizeof(double)); /* the last stage 2's inflow */
+}
 
 void pp_flowstep_q(void *ctx, pp_idx i, double theta, double *q, double *dq) {
   pp_flowstep *f = ctx;
@@ -175,7 +183,7 @@ void pp_flowstep_q(void *ctx, pp_idx i, double theta, double *q, double *dq) {
   if (f->fixedp[i] || f->held[i]) {
     ps = f->pr[i];
   } else {
-    ps = f->pn[i] + (f->dt * (f->Qn[i] + f->sink[i]) - f->Srn[i] * (theta - f->thn[i])) / f->chin[i];
+    ps = f->pn[i] + (f->dt * (f->Qp[i] + f->sink[i]) - f->Srn[i] * (theta - f->thn[i])) / f->chin[i];
     double sr = pp_fluid_saturation(&f->ret, ps), dsr = pp_fluid_dsaturation(&f->ret, ps);
     g = (sr + ps * dsr) * f->Srn[i] / f->chin[i];
   }

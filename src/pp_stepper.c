@@ -22,6 +22,8 @@
 #include "periporo/solid.h"
 
 #define CASCADE_CAP 100000 /* re-solves of a followed cascade */
+#define ITER_MAX 50        /* passes of the iterated coupling per step */
+#define ITER_TOL_PA 1e-3   /* |p − p*| at which the iterated coupling stops, Pa */
 #define GRAVITY 9.81       /* m/s² (MODEL.md constants) */
 
 typedef struct {
@@ -435,22 +437,24 @@ static int try_step(run *r, double t, double fscale, int follow_cascade, int *it
   }
   apply_prescribed(r, t);
   if (r->fs) pp_flowstep_begin(r->fs, t - r->t_now);
-  /* ---- stage 1: mechanics (with the pressure predictor when flow is on), breakage */
-  for (; r->solid;) {
-    int rc = pp_newton_solve(r->nw, r->u, fscale);
-    *its += pp_newton_get_stats(r->nw).iterations;
-    if (rc < 0) return rc;
-    int64_t nb = break_bonds(r);
-    PP_CHECK(nb >= 0, PP_ERR_NOMEM, "out of memory recording broken bonds");
-    if (nb == 0) break;
-    *broken += nb;
-    r->res->held_points += update_support(r, NULL);
-    if (++*resolves > (follow_cascade ? CASCADE_CAP : r->s->solver.max_resolves))
-      return pp_error_set(PP_ERR_NUMERIC, __FILE__, __LINE__, __func__,
-                          "bond breakage did not settle after %d re-solves", *resolves);
-  }
-  /* ---- stage 2: flow in the updated configuration */
-  if (r->fs) {
+  const int iterated = r->fs && r->solid && r->s->solver.coupling == PP_COUPLING_ITERATED;
+  for (int pass = 0;; ++pass) {
+    /* ---- stage 1: mechanics (with the pressure predictor when flow is on), breakage */
+    for (; r->solid;) {
+      int rc = pp_newton_solve(r->nw, r->u, fscale);
+      *its += pp_newton_get_stats(r->nw).iterations;
+      if (rc < 0) return rc;
+      int64_t nb = break_bonds(r);
+      PP_CHECK(nb >= 0, PP_ERR_NOMEM, "out of memory recording broken bonds");
+      if (nb == 0) break;
+      *broken += nb;
+      r->res->held_points += update_support(r, NULL);
+      if (++*resolves > (follow_cascade ? CASCADE_CAP : r->s->solver.max_resolves))
+        return pp_error_set(PP_ERR_NUMERIC, __FILE__, __LINE__, __func__,
+                            "bond breakage did not settle after %d re-solves", *resolves);
+    }
+    if (!r->fs) return 0;
+    /* ---- stage 2: flow in the updated configuration */
     const double *zeta = NULL;
     if (r->solid && r->solid->state) {
       pp_solid_damage(r->solid, r->zeta);
@@ -458,8 +462,16 @@ static int try_step(run *r, double t, double fscale, int follow_cascade, int *it
     }
     PP_CALL(pp_flowstep_solve(r->fs, r->solid ? r->solid->theta : NULL, r->u,
                               r->solid ? r->solid->state : NULL, zeta));
+    if (!iterated) return 0;
+    /* ---- iterated coupling: repeat both stages until the predicted pressure is the solved one */
+    const double gap = pp_flowstep_split_gap(r->fs);
+    if (gap <= ITER_TOL_PA) return 0;
+    if (pass >= ITER_MAX)
+      return pp_error_set(PP_ERR_NUMERIC, __FILE__, __LINE__, __func__,
+                          "the iterated coupling did not converge in %d passes (|p - p*| = %.3g Pa)",
+                          ITER_MAX, gap);
+    pp_flowstep_iterate(r->fs);
   }
-  return 0;
 }
 
 /* ------------------------------------------------------------------ the run */

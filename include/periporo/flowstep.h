@@ -74,6 +74,10 @@ void pp_flowstep_q(void *ctx, pp_idx i, double theta, double *q, double *dq);
 int pp_flowstep_solve(pp_flowstep *f, const double *theta, const double *u, const uint8_t *state,
                       const double *zeta);
 
+/** Coupling `iterated`: the next stage 1 of this step predicts with the inflow of the last
+ *  stage 2 instead of Q_n (repeated until p* = p, the scheme is fully implicit). */
+void pp_flowstep_iterate(pp_flowstep *f);
+
 /** Accept the step: p_n ← p, θ_n ← θ, refresh S_r,n, χ_n, Q_n; add to the water balance. */
 void pp_flowstep_accept(pp_flowstep *f);
 
