@@ -126,7 +126,77 @@ void pp_solid_set_q(pp_solid *s, const double *q) {
   }
 }
 
+/* Lattice fast path (length classes, 3D): per-class tables replace the per-bond branches,
+ * a broken bond contributes with weight 0 instead of a branch.  `has_state` is a constant
+ * at each call, so the compiler specialises the loops. */
+static inline __attribute__((always_inline)) void force3_lattice(pp_solid *s, const double *u,
+                                                                 double *f, const int has_state) {
+  const pp_bonds *b = s->b;
+  const pp_points *p = s->p;
+  const pp_idx n = s->n;
+  const double *X = p->x[0], *Y = p->x[1], *Z = p->x[2], *V = p->vol;
+  const uint8_t *cls = b->cls, *st = s->state;
+  double vf[PP_MAX_CLASS], vfx2[PP_MAX_CLASS];
+  for (int c = 0; c < PP_MAX_CLASS; ++c) vf[c] = b->cls_vfrac[c], vfx2[c] = b->cls_vfrac[c] * s->inv_x2[c];
+  /* ---- pass 1: dilatation */
+#pragma omp parallel for default(none) shared(s, b, u, n, X, Y, Z, V, cls, st, vf, has_state) \
+    schedule(static)
+  for (pp_idx i = 0; i < n; ++i) {
+    double acc = 0;
+    const double xi = X[i], yi = Y[i], zi = Z[i];
+    const double ux = u[3 * (size_t)i], uy = u[3 * (size_t)i + 1], uz = u[3 * (size_t)i + 2];
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      const pp_idx j = b->j[k];
+      const double dot = (X[j] - xi) * (u[3 * (size_t)j] - ux) + (Y[j] - yi) * (u[3 * (size_t)j + 1] - uy) +
+                         (Z[j] - zi) * (u[3 * (size_t)j + 2] - uz);
+      double w = vf[cls[k]] * V[j];
+      if (has_state) w *= (double)(1 - (st[k] & PP_BOND_BROKEN));
+      acc += w * dot;
+    }
+    const double th = s->m[i] > 0 ? 3.0 * acc / s->m[i] : 0.0;
+    s->theta[i] = th;
+    if (s->qhook) {
+      double q, dq;
+      s->qhook(s->qctx, i, th, &q, &dq);
+      const double inv = s->m[i] > 0 ? 3.0 / s->m[i] : 0.0;
+      s->q[i] = q;
+      s->c[i] = q * inv;
+      s->dsdt[i] = s->a[i] + dq * inv;
+    }
+    s->s[i] = s->a[i] * th + s->c[i];
+  }
+  /* ---- pass 2: force density */
+  const double *S = s->s, *B = s->bcoef;
+#pragma omp parallel for default(none) shared(b, u, f, n, X, Y, Z, V, cls, st, vf, vfx2, S, B, has_state) \
+    schedule(static)
+  for (pp_idx i = 0; i < n; ++i) {
+    double fx = 0, fy = 0, fz = 0;
+    const double xi = X[i], yi = Y[i], zi = Z[i], si = S[i], bi = B[i];
+    const double ux = u[3 * (size_t)i], uy = u[3 * (size_t)i + 1], uz = u[3 * (size_t)i + 2];
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      const pp_idx j = b->j[k];
+      const double ex = X[j] - xi, ey = Y[j] - yi, ez = Z[j] - zi;
+      const double dot = ex * (u[3 * (size_t)j] - ux) + ey * (u[3 * (size_t)j + 1] - uy) +
+                         ez * (u[3 * (size_t)j + 2] - uz);
+      const int c = cls[k];
+      double coef = V[j] * (vf[c] * (si + S[j]) + vfx2[c] * (bi + B[j]) * dot);
+      if (has_state) coef *= (double)(1 - (st[k] & PP_BOND_BROKEN));
+      fx += coef * ex;
+      fy += coef * ey;
+      fz += coef * ez;
+    }
+    f[3 * (size_t)i] = fx;
+    f[3 * (size_t)i + 1] = fy;
+    f[3 * (size_t)i + 2] = fz;
+  }
+}
+
 void pp_solid_force(pp_solid *s, const double *u, double *f) {
+  if (s->dim == 3 && s->b->cls) { /* the common case: a 3D lattice */
+    if (s->state) force3_lattice(s, u, f, 1);
+    else force3_lattice(s, u, f, 0);
+    return;
+  }
   const pp_bonds *b = s->b;
   const pp_points *p = s->p;
   const pp_idx n = s->n;
