@@ -45,6 +45,12 @@ if not openblas.found()
 endif
 deps += openblas
 
+cairo = dependency('cairo')
+deps += cairo
+# cairo's text goes through fontconfig (libcairo2-dev depends on libfontconfig-dev);
+# pp_picture_cleanup() calls FcFini so that ASan's leak check stays quiet at exit.
+deps += dependency('fontconfig')
+
 # Per-build defines: version, and where the shipped scenes live (so `periporo run` with no
 # scene finds the default scene from any working directory of a source build).
 conf = configuration_data()

@@ -19,4 +19,5 @@ srcs += files(
   'pp_flowstep.c',
   'pp_stepper.c',
   'pp_output.c',
+  'pp_picture.c',
 )

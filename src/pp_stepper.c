@@ -19,6 +19,7 @@
 #include "periporo/fluid.h"
 #include "periporo/newton.h"
 #include "periporo/output.h"
+#include "periporo/picture.h"
 #include "periporo/solid.h"
 
 #define CASCADE_CAP 100000 /* re-solves of a followed cascade */
@@ -69,6 +70,11 @@ typedef struct {
   FILE *probes;     /* probes.csv, or NULL without probes */
   pp_idx *probe_pt; /* nearest point of every probe sample */
   int nsamples;
+  uint8_t *porous_mask;
+  /* curves for the pictures: time, main region's reaction and displacement along the load,
+   * water mass; grown per accepted step */
+  double *cv_t, *cv_r, *cv_d, *cv_w;
+  size_t ncv, capcv;
 } run;
 
 /* ------------------------------------------------------------------ callbacks */
@@ -230,6 +236,101 @@ static int64_t update_support(run *r, int64_t *unsupported) {
 
 /* ------------------------------------------------------------------ output */
 
+static void region_reaction(const run *r, int g, double *react, double *disp);
+
+/* Damage and pressure maps at an output (2D: plan; 3D: top and isometric views, damage on the
+ * deformed configuration).  `disp` is the displacement field n × dim (point-major). */
+static int write_maps(run *r, double t, int k, const double *unused, const double *pr) {
+  (void)unused;
+  char path[1200], title[256];
+  const int views = r->dim == 3 ? 2 : 1;
+  const char *vname[2] = {"top", "iso"};
+  for (int v = 0; v < views; ++v) {
+    pp_map_style st;
+    memset(&st, 0, sizeof st);
+    st.view = v == 0 ? PP_VIEW_PLAN : PP_VIEW_ISO;
+    if (r->solid) {
+      st.title = title;
+      st.unit = "-";
+      st.vmin = 0.0;
+      st.vmax = 1.0;
+      st.disp = r->u;
+      st.disp_scale = 1.0;
+      snprintf(title, sizeof title, "damage at t = %.6g s", t);
+      if (r->dim == 3) snprintf(path, sizeof path, "%s/damage_%s_%05d.png", r->dir, vname[v], k);
+      else snprintf(path, sizeof path, "%s/damage_%05d.png", r->dir, k);
+      PP_CALL(pp_picture_map(path, r->p, r->zeta, &st));
+    }
+    if (r->fs) {
+      pp_map_style sp;
+      memset(&sp, 0, sizeof sp);
+      sp.view = st.view;
+      sp.title = title;
+      sp.unit = "kPa";
+      sp.scale = 1e-3;
+      sp.mask = r->porous_mask;
+      snprintf(title, sizeof title, "pore-water pressure at t = %.6g s", t);
+      if (r->dim == 3) snprintf(path, sizeof path, "%s/pressure_%s_%05d.png", r->dir, vname[v], k);
+      else snprintf(path, sizeof path, "%s/pressure_%05d.png", r->dir, k);
+      PP_CALL(pp_picture_map(path, r->p, pr, &sp));
+    }
+  }
+  return 0;
+}
+
+/* Curves at the end: reaction against displacement of the loading region, water mass. */
+static int write_curves(run *r) {
+  if (!r->s->output.pictures || r->ncv < 2) return 0;
+  char path[1200];
+  if (r->main_load >= 0 && r->solid) {
+    pp_series sr = {r->cv_d, r->cv_r, (int)r->ncv, r->s->regions[r->main_load].name};
+    snprintf(path, sizeof path, "%s/reaction.png", r->dir);
+    PP_CALL(pp_picture_curves(path, &sr, 1, "reaction force against load displacement",
+                              "displacement along the load (mm)", r->dim == 2 ? "reaction (N/m)" : "reaction (N)"));
+  }
+  if (r->fs) {
+    pp_series sw = {r->cv_t, r->cv_w, (int)r->ncv, "water"};
+    snprintf(path, sizeof path, "%s/water_mass.png", r->dir);
+    PP_CALL(pp_picture_curves(path, &sw, 1, "water mass", "time (s)",
+                              r->dim == 2 ? "water (kg/m)" : "water (kg)"));
+  }
+  return 0;
+}
+
+/* Record one point of the curves (after an accepted step). */
+static int record_curves(run *r, double t) {
+  if (!r->s->output.pictures) return 0;
+  if (r->ncv == r->capcv) {
+    size_t cap = r->capcv ? 2 * r->capcv : 1024;
+    double **a[4] = {&r->cv_t, &r->cv_r, &r->cv_d, &r->cv_w};
+    for (int k = 0; k < 4; ++k) {
+      double *nv = realloc(*a[k], cap * sizeof(double));
+      PP_CHECK(nv != NULL, PP_ERR_NOMEM, "out of memory recording the curves");
+      *a[k] = nv;
+    }
+    r->capcv = cap;
+  }
+  double re[3] = {0, 0, 0}, di[3] = {0, 0, 0}, along = 0, rr = 0, nn = 0;
+  if (r->main_load >= 0 && r->solid) {
+    region_reaction(r, r->main_load, re, di);
+    /* project on the direction of the region's displacement (its velocity or displacement) */
+    const pp_region_def *g = &r->s->regions[r->main_load];
+    double dir[3] = {0, 0, 0};
+    for (int a = 0; a < r->dim; ++a) {
+      dir[a] = g->vel_comp[a] ? g->vel[a] : (g->disp_comp[a] ? g->disp[a] : g->traction[a]);
+      nn += dir[a] * dir[a];
+    }
+    nn = sqrt(nn);
+    for (int a = 0; a < r->dim && nn > 0; ++a) along += di[a] * dir[a] / nn, rr += re[a] * dir[a] / nn;
+  }
+  r->cv_t[r->ncv] = t;
+  r->cv_r[r->ncv] = rr;
+  r->cv_d[r->ncv] = 1e3 * along;
+  r->cv_w[r->ncv] = r->water_mass;
+  r->ncv++;
+  return 0;
+}
+
 static int write_fields(run *r, double t) {
   char name[32], path[1200];
   snprintf(name, sizeof name, "fields_%05d.vtu", r->nout);
@@ -260,6 +361,7 @@ static int write_fields(run *r, double t) {
                    {"suction", 1, {su, NULL, NULL}},
                    {"saturation", 1, {sat, NULL, NULL}}};
   PP_CALL(pp_output_vtu(path, r->p, f, 5));
+  if (s->output.pictures) PP_CALL(write_maps(r, t, r->nout, ux, pr));
   r->out_t[r->nout] = t;
   snprintf(r->out_name[r->nout], sizeof r->out_name[0], "%s", name);
   r->nout++;
@@ -502,6 +604,11 @@ static void run_free(run *r) {
   if (r->hist) fclose(r->hist);
   if (r->probes) fclose(r->probes);
   free(r->probe_pt);
+  free(r->porous_mask);
+  free(r->cv_t);
+  free(r->cv_r);
+  free(r->cv_d);
+  free(r->cv_w);
 }
 
 static int setup(run *r) {
@@ -511,6 +618,8 @@ static int setup(run *r) {
     PP_CALL(pp_solid_create(r->p, r->b, s->mat.bulk_modulus, s->mat.shear_modulus,
                             s->physics.fracture, &r->solid));
   if (s->physics.flow) {
+    PP_CALL(pp_alloc(n, 1, (void **)&r->porous_mask, "porous mask"));
+    for (pp_idx i = 0; i < r->n; ++i) r->porous_mask[i] = (r->p->flags[i] & PP_PT_POROUS) != 0;
     PP_CALL(pp_flowstep_create(s, r->p, r->b, r->solid ? r->solid->kappa : 0.0, &r->fs));
     if (r->solid) {
       r->solid->qhook = pp_flowstep_q;
@@ -699,6 +808,7 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
     for (pp_idx i = 0; i < r->n; ++i) dmax = fmax(dmax, r->zeta[i]);
     res->damage_max = dmax;
     PP_TRY(rc, write_history(r, step, t, h, its, resolves, broken, dmax, pp_wtime() - w0));
+    PP_TRY(rc, record_curves(r, t));
     if (next_out < s->output.ntimes && fabs(s->output.times[next_out] - t) <= tiny) {
       double t0 = pp_wtime();
       PP_TRY(rc, write_fields(r, t));
@@ -721,6 +831,11 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
     }
   }
   res->t_end = t;
+  {
+    double t0 = pp_wtime();
+    PP_TRY(rc, write_curves(r));
+    res->wall_output += pp_wtime() - t0;
+  }
 fail:
   if (r->nw) {
     pp_newton_stats ns = pp_newton_get_stats(r->nw);

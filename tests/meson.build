@@ -15,6 +15,7 @@ quick_tests = [
   't402-solid-elastic',
   't501-fluid-retention',
   't502-fluid-flow',
+  't601-picture',
 ]
 
 foreach t : quick_tests

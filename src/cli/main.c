@@ -27,6 +27,7 @@
 #include "periporo/error.h"
 #include "periporo/model.h"
 #include "periporo/output.h"
+#include "periporo/picture.h"
 #include "periporo/scene.h"
 #include "periporo/stepper.h"
 #include "pp_config.h"
@@ -352,6 +353,9 @@ static int cmd_run(const options *o) {
   if (!o->quiet)
     fprintf(stderr, "periporo: %lld steps to t = %.6g s, %lld bonds broken, %.1f s wall\n",
             (long long)res.steps, res.t_end, (long long)res.bonds_broken, res.wall_total);
+  if (s->output.pictures)
+    printf("pictures in %s/: damage_*.png%s%s\n", dir, s->physics.flow ? ", pressure_*.png, water_mass.png" : "",
+           s->physics.mechanics ? ", reaction.png" : "");
   printf("results in %s/ (fields.pvd opens in ParaView; history.csv; summary.json)\n", dir);
 fail:
   free(summary);
@@ -388,5 +392,7 @@ int main(int argc, char **argv) {
     return 0;
   }
   if (!strcmp(o.cmd, "check")) return cmd_check(&o);
-  return cmd_run(&o);
+  int rc = cmd_run(&o);
+  pp_picture_cleanup(); /* font caches: keeps leak checkers quiet */
+  return rc;
 }
