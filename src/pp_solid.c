@@ -245,6 +245,17 @@ void pp_solid_force(pp_solid *s, const double *u, double *f) {
   }
 }
 
+/* The oracle's bond geometry from its definition: ξ, x = |ξ| and the extension e = M0·η. */
+static double ref_extension(const pp_points *p, const double *u, pp_idx i, pp_idx j, double *xi,
+                            double *x) {
+  const int dim = p->dim;
+  double x2 = 0, e = 0;
+  for (int d = 0; d < dim; ++d) xi[d] = p->x[d][j] - p->x[d][i], x2 += xi[d] * xi[d];
+  *x = sqrt(x2);
+  for (int d = 0; d < dim; ++d) e += xi[d] / *x * (u[(size_t)j * dim + d] - u[(size_t)i * dim + d]);
+  return e;
+}
+
 void pp_solid_force_ref(const pp_solid *s, const double *u, double *f, double *theta) {
   const pp_bonds *b = s->b;
   const pp_points *p = s->p;
@@ -255,10 +266,8 @@ void pp_solid_force_ref(const pp_solid *s, const double *u, double *f, double *t
     for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
       if (s->state && (s->state[k] & PP_BOND_BROKEN)) continue;
       pp_idx j = b->j[k];
-      double xi[MAXD], x = 0, e = 0;
-      for (int d = 0; d < dim; ++d) xi[d] = p->x[d][j] - p->x[d][i], x += xi[d] * xi[d];
-      x = sqrt(x);
-      for (int d = 0; d < dim; ++d) e += xi[d] / x * (u[(size_t)j * dim + d] - u[(size_t)i * dim + d]);
+      double xi[MAXD], x;
+      const double e = ref_extension(p, u, i, j, xi, &x);
       acc += pp_bond_vfrac(b, k) * p->vol[j] * x * e;
     }
     theta[i] = s->m[i] > 0 ? dim * acc / s->m[i] : 0.0;
@@ -269,10 +278,8 @@ void pp_solid_force_ref(const pp_solid *s, const double *u, double *f, double *t
     for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
       if (s->state && (s->state[k] & PP_BOND_BROKEN)) continue;
       pp_idx j = b->j[k];
-      double xi[MAXD], x = 0, e = 0;
-      for (int d = 0; d < dim; ++d) xi[d] = p->x[d][j] - p->x[d][i], x += xi[d] * xi[d];
-      x = sqrt(x);
-      for (int d = 0; d < dim; ++d) e += xi[d] / x * (u[(size_t)j * dim + d] - u[(size_t)i * dim + d]);
+      double xi[MAXD], x;
+      const double e = ref_extension(p, u, i, j, xi, &x);
       double tij = 0, tji = 0;
       if (s->m[i] > 0)
         tij = dim * s->kappa * theta[i] / s->m[i] * x + s->alpha / s->m[i] * (e - theta[i] * x / dim) +
