@@ -44,6 +44,10 @@ struct pp_newton {
   double pcg_extra;     /* CG time beyond one direct solve, since the last factorisation */
   double *F, *r, *du;
   pp_newton_stats st;
+  uint8_t *dirty;     /* points whose rows must be refilled (partial invalidation) */
+  pp_idx *dirty_list; /* the same as a list */
+  int64_t ndirty;
+  int partial;        /* the pending refill covers dirty_list only */
   int debug; /* PERIPORO_DEBUG_NEWTON=1: print residual norms */
 };
 
@@ -53,6 +57,8 @@ void pp_newton_destroy(pp_newton **pn) {
   free(nw->dof);
   free(nw->dof_pt);
   free(nw->held);
+  free(nw->dirty);
+  free(nw->dirty_list);
   pp_csr_free(&nw->K);
   pp_chol_destroy(&nw->chol);
   free(nw->F);
@@ -137,6 +143,8 @@ int pp_newton_create(const pp_newton_problem *prob, const uint8_t *prescribed,
   const size_t nd = (size_t)prob->n * (size_t)prob->dim;
   PP_TRY(rc, pp_alloc(nd + 1, sizeof(int32_t), (void **)&nw->dof, "DOF map"));
   PP_TRY(rc, pp_alloc((size_t)prob->n + 1, 1, (void **)&nw->held, "held points"));
+  PP_TRY(rc, pp_alloc((size_t)prob->n + 1, 1, (void **)&nw->dirty, "changed rows"));
+  PP_TRY(rc, pp_alloc((size_t)prob->n + 1, sizeof(pp_idx), (void **)&nw->dirty_list, "changed rows"));
   int64_t c = 0;
   for (size_t k = 0; k < nd; ++k) nw->dof[k] = prescribed && prescribed[k] ? -1 : (int32_t)c++;
   nw->ndof = c;
@@ -161,6 +169,21 @@ fail:
 void pp_newton_invalidate(pp_newton *nw) {
   nw->tangent_valid = 0;
   nw->factor_current = 0;
+  nw->partial = 0;
+  for (int64_t k = 0; k < nw->ndirty; ++k) nw->dirty[nw->dirty_list[k]] = 0;
+  nw->ndirty = 0;
+}
+
+void pp_newton_invalidate_points(pp_newton *nw, const pp_idx *pts, int64_t npts) {
+  if (!nw->tangent_valid && !nw->partial) return; /* a full refill is pending anyway */
+  nw->tangent_valid = 0;
+  nw->factor_current = 0;
+  nw->partial = 1;
+  for (int64_t k = 0; k < npts; ++k)
+    if (!nw->dirty[pts[k]]) {
+      nw->dirty[pts[k]] = 1;
+      nw->dirty_list[nw->ndirty++] = pts[k];
+    }
 }
 
 void pp_newton_hold(pp_newton *nw, pp_idx i, int hold) {
@@ -192,7 +215,11 @@ static int assemble(pp_newton *nw) {
   double dsum = 0;
   int64_t dcnt = 0;
   const double dscale = nw->dscale;
-#pragma omp parallel default(none) shared(nw, P, K, n, dim, d2, err, dscale) reduction(+ : dsum, dcnt)
+  /* rows to fill: all, or only those of points a partial invalidation named */
+  const int partial = nw->partial;
+  const int64_t nrows = partial ? nw->ndirty : (int64_t)n;
+#pragma omp parallel default(none) shared(nw, P, K, n, dim, d2, err, dscale, partial, nrows) \
+    reduction(+ : dsum, dcnt)
   {
     int32_t *pos = malloc(((size_t)n + 1) * sizeof *pos);
     double *blocks = malloc(((size_t)nw->maxrow + 1) * (size_t)d2 * sizeof *blocks);
@@ -203,7 +230,8 @@ static int assemble(pp_newton *nw) {
       for (pp_idx i = 0; i <= n; ++i) pos[i] = -1;
     }
 #pragma omp for schedule(dynamic, 64)
-    for (pp_idx i = 0; i < n; ++i) {
+    for (int64_t row = 0; row < nrows; ++row) {
+      const pp_idx i = partial ? nw->dirty_list[row] : (pp_idx)row;
       if (!pos || !blocks) continue;
       int any = 0;
       for (int a = 0; a < dim; ++a) any |= nw->dof[(size_t)i * dim + a] >= 0;
@@ -235,7 +263,10 @@ static int assemble(pp_newton *nw) {
     free(blocks);
   }
   PP_CHECK(!err, PP_ERR_NOMEM, "out of memory assembling the tangent");
-  if (dcnt > 0) nw->dscale = dsum / (double)dcnt;
+  if (dcnt > 0 && !partial) nw->dscale = dsum / (double)dcnt;
+  for (int64_t k = 0; k < nw->ndirty; ++k) nw->dirty[nw->dirty_list[k]] = 0;
+  nw->ndirty = 0;
+  nw->partial = 0;
   nw->tangent_valid = 1;
   nw->factor_current = 0;
   nw->st.assemblies++;

@@ -67,6 +67,7 @@ typedef struct {
   pp_run_result *res;
   int quiet;
   pp_flowstep *fs; /* the flow stage (NULL without flow) */
+  int nw_refresh;   /* the Newton tangent is refilled every iteration anyway */
   FILE *probes;     /* probes.csv, or NULL without probes */
   pp_idx *probe_pt; /* nearest point of every probe sample */
   int nsamples;
@@ -520,7 +521,32 @@ static int64_t break_bonds(run *r) {
       nb += 2;
     }
   r->solid->nbroken += nb;
-  if (nb) pp_newton_invalidate(r->nw);
+  if (nb && !r->nw_refresh) { /* only the rows around the broken bonds change */
+    pp_idx *pts = (pp_idx *)r->work;
+    uint8_t *seen = (uint8_t *)(pts + r->n);
+    memset(seen, 0, (size_t)r->n);
+    int64_t np = 0;
+    for (size_t q = r->nundo - (size_t)nb; q < r->nundo; ++q) {
+      const int64_t k = r->undo[q];
+      /* owner of bond k: the row whose range holds it */
+      int64_t lo = 0, hi = r->n;
+      while (hi - lo > 1) {
+        int64_t mid = (lo + hi) / 2;
+        if (b->ptr[mid] <= k) lo = mid;
+        else hi = mid;
+      }
+      const pp_idx ends[2] = {(pp_idx)lo, b->j[k]};
+      for (int e = 0; e < 2; ++e) {
+        const pp_idx a = ends[e];
+        if (!seen[a]) seen[a] = 1, pts[np++] = a;
+        for (int64_t m = b->ptr[a]; m < b->ptr[a + 1]; ++m)
+          if (!seen[b->j[m]]) seen[b->j[m]] = 1, pts[np++] = b->j[m];
+      }
+    }
+    pp_newton_invalidate_points(r->nw, pts, np);
+  } else if (nb) {
+    pp_newton_invalidate(r->nw);
+  }
   return nb;
 }
 
@@ -687,6 +713,7 @@ static int setup(run *r) {
   pp_newton_opts opts = {s->solver.tolerance, 0.0, s->solver.max_iterations,
                          s->solver.reuse_factor, s->solver.pcg_max_iterations, r->fs != NULL};
   PP_CALL(pp_newton_create(&prob, r->presc, &opts, &r->nw));
+  r->nw_refresh = opts.refresh;
   int64_t pieces = 0, held = update_support(r, &pieces);
   PP_CHECK(held < r->n || r->n == 0, PP_ERR_INPUT,
            "%s: the body has no displacement constraint; add a boundary region with displacement "

@@ -78,6 +78,14 @@ void pp_newton_destroy(pp_newton **nw);
 /** The tangent changed (bonds broke, held set changed, coefficients changed). */
 void pp_newton_invalidate(pp_newton *nw);
 
+/**
+ * The tangent changed only in the rows of points `pts` (e.g. the endpoints of broken bonds
+ * and their neighbours: every block that a broken bond changes couples two such points, and
+ * the upper triangle stores it in the lower one's row).  The next assembly refills only
+ * those rows.  Falls back to a full refill when one is already pending.
+ */
+void pp_newton_invalidate_points(pp_newton *nw, const pp_idx *pts, int64_t npts);
+
 /** Hold (1) or release (0) every free component of point i; invalidates the tangent. */
 void pp_newton_hold(pp_newton *nw, pp_idx i, int hold);
 int pp_newton_is_held(const pp_newton *nw, pp_idx i);
