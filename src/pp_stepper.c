@@ -68,6 +68,7 @@ typedef struct {
   int quiet;
   pp_flowstep *fs; /* the flow stage (NULL without flow) */
   int nw_refresh;   /* the Newton tangent is refilled every iteration anyway */
+  int cascade;      /* the last failed try was a breakage cascade over the cap */
   FILE *probes;     /* probes.csv, or NULL without probes */
   pp_idx *probe_pt; /* nearest point of every probe sample */
   int nsamples;
@@ -577,9 +578,11 @@ static int try_step(run *r, double t, double fscale, int follow_cascade, int *it
       if (nb == 0) break;
       *broken += nb;
       r->res->held_points += update_support(r, NULL);
-      if (++*resolves > (follow_cascade ? CASCADE_CAP : r->s->solver.max_resolves))
+      if (++*resolves > (follow_cascade ? CASCADE_CAP : r->s->solver.max_resolves)) {
+        r->cascade = 1;
         return pp_error_set(PP_ERR_NUMERIC, __FILE__, __LINE__, __func__,
                             "bond breakage did not settle after %d re-solves", *resolves);
+      }
     }
     if (!r->fs) return 0;
     /* ---- stage 2: flow in the updated configuration */
@@ -760,7 +763,7 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
   /* force scale for the convergence test: a strain of 1e-6 on one point's bonds */
   const double fscale = r->solid ? 1e-6 * r->solid->kappa * pow(r->p->spacing, r->dim - 1) : 0.0;
   double dt = s->time.step, last_report = pp_wtime();
-  int next_out = 0, cuts = 0;
+  int next_out = 0, cuts = 0, cascade_cuts = 0;
   int64_t step = 0;
   const double tiny = 1e-9 * s->time.step;
   while (t < s->time.end - tiny && (!opts || !opts->max_steps || step < opts->max_steps)) {
@@ -779,7 +782,10 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
     }
     int its = 0, resolves = 0;
     int64_t broken = 0;
-    int follow = cuts >= s->solver.max_cuts;
+    /* a cascade that survives two halvings is a snap-back: follow it rather than keep
+     * halving (each try re-solves max_resolves times before it is cut) */
+    int follow = cuts >= s->solver.max_cuts || cascade_cuts >= 2;
+    r->cascade = 0;
     rc = try_step(r, target, fscale, follow, &its, &resolves, &broken);
     res->newton_iterations += its;
     if (rc < 0) {
@@ -797,6 +803,7 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
         goto fail;
       }
       pp_error_clear();
+      cascade_cuts = r->cascade ? cascade_cuts + 1 : 0;
       dt = 0.5 * h;
       ++cuts;
       res->cuts++;
@@ -815,6 +822,7 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
       }
     }
     /* accept */
+    cascade_cuts = 0;
     if (r->fs) {
       pp_flowstep_accept(r->fs);
       pp_flowstep_stats fst = pp_flowstep_get_stats(r->fs);
