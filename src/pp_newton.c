@@ -23,6 +23,8 @@
 
 #include "periporo/error.h"
 
+#define MAX_MECHANISMS 10000 /* points held as mechanisms in one factorisation at most */
+
 struct pp_newton {
   pp_newton_problem prob;
   pp_newton_opts opts;
@@ -134,7 +136,7 @@ int pp_newton_create(const pp_newton_problem *prob, const uint8_t *prescribed,
   pp_newton *nw = calloc(1, sizeof *nw);
   PP_CHECK(nw != NULL, PP_ERR_NOMEM, "out of memory for the Newton solver");
   nw->prob = *prob;
-  nw->opts = (pp_newton_opts){1e-8, 0.0, 20, 1, 40, 0};
+  nw->opts = (pp_newton_opts){1e-8, 0.0, 20, 1, 40, 0, 0};
   if (opts) nw->opts = *opts;
   nw->dim = prob->dim;
   nw->n = prob->n;
@@ -186,13 +188,15 @@ void pp_newton_invalidate_points(pp_newton *nw, const pp_idx *pts, int64_t npts)
     }
 }
 
+/* held[i]: bit 0 held by the caller (no support), bit 1 held as a mechanism (sticky). */
 void pp_newton_hold(pp_newton *nw, pp_idx i, int hold) {
-  if ((nw->held[i] != 0) == (hold != 0)) return;
-  nw->held[i] = (uint8_t)(hold != 0);
+  uint8_t h = (uint8_t)((nw->held[i] & ~1u) | (hold ? 1u : 0u));
+  if (h == nw->held[i]) return;
+  nw->held[i] = h;
   pp_newton_invalidate(nw);
 }
 
-int pp_newton_is_held(const pp_newton *nw, pp_idx i) { return nw->held[i]; }
+int pp_newton_is_held(const pp_newton *nw, pp_idx i) { return nw->held[i] & 1u; }
 int64_t pp_newton_ndof(const pp_newton *nw) { return nw->ndof; }
 const double *pp_newton_last_residual(const pp_newton *nw) { return nw->F; }
 pp_newton_stats pp_newton_get_stats(const pp_newton *nw) { return nw->st; }
@@ -281,9 +285,28 @@ static int dof_error(const pp_newton *nw, int code, int64_t dof, const char *wha
                       (long long)(k >= 0 ? k / nw->dim : -1), "xyz"[k >= 0 ? k % nw->dim : 0]);
 }
 
+/* Factorise; with hold_mechanisms, a non-positive pivot holds the point it belongs to (a point
+ * whose remaining bonds cannot restrain it: a mechanism left by breakage) and tries again. */
 static int factorise(pp_newton *nw) {
   double t0 = pp_wtime();
-  int rc = pp_chol_factorise(nw->chol, &nw->K);
+  int rc;
+  for (int tries = 0;; ++tries) {
+    rc = pp_chol_factorise(nw->chol, &nw->K);
+    if (rc != PP_ERR_NOT_SPD || !nw->opts.hold_mechanisms || tries >= MAX_MECHANISMS) break;
+    const int64_t minor = pp_chol_minor(nw->chol);
+    if (minor < 0 || minor >= nw->ndof) break;
+    const pp_idx i = (pp_idx)(nw->dof_pt[minor] / nw->dim);
+    if (nw->held[i]) break; /* already held: something else is wrong */
+    pp_error_clear();
+    nw->held[i] |= 2u;
+    nw->st.mechanisms_held++;
+    for (int a = 0; a < nw->dim; ++a) {
+      int32_t r = nw->dof[(size_t)i * nw->dim + a];
+      if (r >= 0) nw->r[r] = 0.0;
+    }
+    pp_newton_invalidate(nw);
+    PP_CALL(assemble(nw));
+  }
   nw->st.t_factorise += pp_wtime() - t0;
   if (rc == PP_ERR_NOT_SPD) {
     pp_error_clear();

@@ -714,7 +714,8 @@ static int setup(run *r) {
   pp_newton_problem prob = {r, r->dim, r->n, &r->pattern, cb_residual, cb_prepare, cb_tangent_row};
   /* with flow the undrained stiffening makes the tangent depend on u (and on the step) */
   pp_newton_opts opts = {s->solver.tolerance, 0.0, s->solver.max_iterations,
-                         s->solver.reuse_factor, s->solver.pcg_max_iterations, r->fs != NULL};
+                         s->solver.reuse_factor, s->solver.pcg_max_iterations, r->fs != NULL,
+                         s->physics.fracture};
   PP_CALL(pp_newton_create(&prob, r->presc, &opts, &r->nw));
   r->nw_refresh = opts.refresh;
   int64_t pieces = 0, held = update_support(r, &pieces);
@@ -876,6 +877,7 @@ fail:
     pp_newton_stats ns = pp_newton_get_stats(r->nw);
     pp_chol_stats cs = pp_newton_chol_stats(r->nw);
     res->assemblies = ns.assemblies;
+    res->held_points += ns.mechanisms_held;
     res->factorisations = ns.factorisations;
     res->pcg_solves = ns.pcg_solves;
     res->pcg_iterations = ns.pcg_iterations;

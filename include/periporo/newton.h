@@ -55,6 +55,7 @@ typedef struct {
   int reuse;      /**< try CG with the stale factor before refactorising (default 1) */
   int pcg_maxit;  /**< CG iterations before giving up on the stale factor (default 40) */
   int refresh;    /**< the tangent depends on u: reassemble it at every iteration (default 0) */
+  int hold_mechanisms; /**< hold a point whose pivot is not positive and factorise again (0) */
 } pp_newton_opts;
 
 typedef struct {
@@ -62,6 +63,7 @@ typedef struct {
   double residual;    /**< final ‖F_free‖₂ of the last solve */
   int64_t worst_dof;  /**< DOF of the largest residual entry of the last solve */
   int64_t total_iterations, assemblies, factorisations, pcg_solves, pcg_iterations, direct_solves;
+  int64_t mechanisms_held; /**< points held because their pivot was not positive */
   double t_assembly, t_factorise, t_solve, t_residual;
 } pp_newton_stats;
 
