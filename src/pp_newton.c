@@ -51,6 +51,11 @@ struct pp_newton {
   int64_t ndirty;
   int partial;        /* the pending refill covers dirty_list only */
   int debug; /* PERIPORO_DEBUG_NEWTON=1: print residual norms */
+  /* per-thread assembly scratch, kept between assemblies: pos (n ints, all -1 between
+   * rows: the row callback restores it) and the blocks of one pattern row */
+  int nscratch;
+  int32_t **pos;
+  double **blocks;
 };
 
 void pp_newton_destroy(pp_newton **pn) {
@@ -61,6 +66,12 @@ void pp_newton_destroy(pp_newton **pn) {
   free(nw->held);
   free(nw->dirty);
   free(nw->dirty_list);
+  for (int t = 0; t < nw->nscratch; ++t) {
+    free(nw->pos[t]);
+    free(nw->blocks[t]);
+  }
+  free(nw->pos);
+  free(nw->blocks);
   pp_csr_free(&nw->K);
   pp_chol_destroy(&nw->chol);
   free(nw->F);
@@ -207,6 +218,30 @@ pp_chol_stats pp_newton_chol_stats(const pp_newton *nw) {
   return nw->chol ? pp_chol_get_stats(nw->chol) : z;
 }
 
+/* Per-thread scratch for `threads` threads, allocated once (grown if the count grows). */
+static int scratch(pp_newton *nw, int threads) {
+  if (threads <= nw->nscratch) return 0;
+  const int d2 = nw->dim * nw->dim;
+  int32_t **pos = realloc(nw->pos, (size_t)threads * sizeof *pos);
+  PP_CHECK(pos != NULL, PP_ERR_NOMEM, "out of memory for assembly scratch");
+  nw->pos = pos;
+  double **blocks = realloc(nw->blocks, (size_t)threads * sizeof *blocks);
+  PP_CHECK(blocks != NULL, PP_ERR_NOMEM, "out of memory for assembly scratch");
+  nw->blocks = blocks;
+  for (int t = nw->nscratch; t < threads; ++t) {
+    nw->pos[t] = NULL;
+    nw->blocks[t] = NULL;
+  }
+  for (int t = nw->nscratch; t < threads; ++t) {
+    PP_CALL(pp_alloc((size_t)nw->n + 1, sizeof(int32_t), (void **)&nw->pos[t], "assembly scratch"));
+    PP_CALL(pp_alloc(((size_t)nw->maxrow + 1) * (size_t)d2, sizeof(double), (void **)&nw->blocks[t],
+                     "assembly scratch"));
+    for (pp_idx i = 0; i <= nw->n; ++i) nw->pos[t][i] = -1;
+    nw->nscratch = t + 1;
+  }
+  return 0;
+}
+
 /* Values of K from the callback's point blocks; held rows/columns become identity. */
 static int assemble(pp_newton *nw) {
   double t0 = pp_wtime();
@@ -215,28 +250,30 @@ static int assemble(pp_newton *nw) {
   const pp_idx n = nw->n;
   pp_csr *K = &nw->K;
   if (nw->prob.prepare) nw->prob.prepare(nw->prob.ctx);
-  int err = 0;
+#ifdef _OPENMP
+  PP_CALL(scratch(nw, omp_get_max_threads()));
+#else
+  PP_CALL(scratch(nw, 1));
+#endif
   double dsum = 0;
   int64_t dcnt = 0;
   const double dscale = nw->dscale;
   /* rows to fill: all, or only those of points a partial invalidation named */
   const int partial = nw->partial;
   const int64_t nrows = partial ? nw->ndirty : (int64_t)n;
-#pragma omp parallel default(none) shared(nw, P, K, n, dim, d2, err, dscale, partial, nrows) \
+#pragma omp parallel default(none) shared(nw, P, K, n, dim, d2, dscale, partial, nrows) \
     reduction(+ : dsum, dcnt)
   {
-    int32_t *pos = malloc(((size_t)n + 1) * sizeof *pos);
-    double *blocks = malloc(((size_t)nw->maxrow + 1) * (size_t)d2 * sizeof *blocks);
-    if (!pos || !blocks) {
-#pragma omp atomic write
-      err = 1;
-    } else {
-      for (pp_idx i = 0; i <= n; ++i) pos[i] = -1;
-    }
+#ifdef _OPENMP
+    const int t = omp_get_thread_num();
+#else
+    const int t = 0;
+#endif
+    int32_t *pos = nw->pos[t];
+    double *blocks = nw->blocks[t];
 #pragma omp for schedule(dynamic, 64)
     for (int64_t row = 0; row < nrows; ++row) {
       const pp_idx i = partial ? nw->dirty_list[row] : (pp_idx)row;
-      if (!pos || !blocks) continue;
       int any = 0;
       for (int a = 0; a < dim; ++a) any |= nw->dof[(size_t)i * dim + a] >= 0;
       if (!any) continue;
@@ -263,10 +300,7 @@ static int assemble(pp_newton *nw) {
         }
       }
     }
-    free(pos);
-    free(blocks);
   }
-  PP_CHECK(!err, PP_ERR_NOMEM, "out of memory assembling the tangent");
   if (dcnt > 0 && !partial) nw->dscale = dsum / (double)dcnt;
   for (int64_t k = 0; k < nw->ndirty; ++k) nw->dirty[nw->dirty_list[k]] = 0;
   nw->ndirty = 0;
