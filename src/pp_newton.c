@@ -41,9 +41,8 @@ struct pp_newton {
   int have_factor;   /* a factor exists (maybe of older values) */
   int factor_current;/* the factor is of K's current values */
   double dscale;     /* diagonal given to held rows */
-  double t_fact_last;   /* wall time of the last factorisation */
-  double t_direct_last; /* wall time of the last direct solve */
-  double pcg_extra;     /* CG time beyond one direct solve, since the last factorisation */
+  double pcg_extra;     /* CG cost beyond one direct solve since the last factorisation, in
+                           solve-rate flops (see linear_solve) */
   double *F, *r, *du;
   pp_newton_stats st;
   uint8_t *dirty;     /* points whose rows must be refilled (partial invalidation) */
@@ -185,6 +184,18 @@ void pp_newton_invalidate(pp_newton *nw) {
   nw->partial = 0;
   for (int64_t k = 0; k < nw->ndirty; ++k) nw->dirty[nw->dirty_list[k]] = 0;
   nw->ndirty = 0;
+}
+
+void pp_newton_reset(pp_newton *nw) {
+  pp_newton_invalidate(nw);
+  nw->have_factor = 0;
+  nw->pcg_extra = 0;
+}
+
+int pp_newton_state(pp_newton *nw, pp_state_part *parts) {
+  parts[0] = (pp_state_part){"newton.held", nw->held, (size_t)nw->n};
+  parts[1] = (pp_state_part){"newton.stats", &nw->st, sizeof nw->st};
+  return 2;
 }
 
 void pp_newton_invalidate_points(pp_newton *nw, const pp_idx *pts, int64_t npts) {
@@ -351,28 +362,41 @@ static int factorise(pp_newton *nw) {
   PP_CALL(rc);
   nw->have_factor = 1;
   nw->factor_current = 1;
-  nw->t_fact_last = pp_wtime() - t0;
   nw->pcg_extra = 0;
   nw->st.factorisations++;
   return 0;
 }
 
+/* The rent-or-buy costs, in flops at the rate of a triangular solve.  Costs are counted,
+ * not timed, so the choice (and with it every result) is the same in every run of a scene,
+ * at any thread count, and after a restart.  A supernodal factorisation runs its flops at
+ * about FACTOR_RATE times that rate (BLAS-3 against memory-bound solves: measured 25 against
+ * 6.9 GFlop/s on the 15k-DOF oblique-crack matrix, `periporo-bench --benchmark_filter=cholmod`). */
+#define FACTOR_RATE 4.0
+static double cost_factorise(const pp_chol_stats *cs) { return cs->flops_factor / FACTOR_RATE; }
+static double cost_direct(const pp_chol_stats *cs) { return 4.0 * (double)cs->nnz_factor; }
+static double cost_pcg_iteration(const pp_chol_stats *cs) {
+  /* one preconditioner solve, one product with the upper triangle (both halves), vectors */
+  return cost_direct(cs) + 4.0 * (double)cs->nnz_matrix + 12.0 * (double)cs->n;
+}
+
 /* du = K⁻¹ r: direct with a current factor, else CG on a stale one, else refactorise.
- * CG on the stale factor is kept while the time it costs beyond one direct solve, summed
- * since the last factorisation, stays below what that factorisation cost (the rent-or-buy
- * rule: never more than twice the better of the two choices made in hindsight). */
+ * CG on the stale factor is kept while what it costs beyond one direct solve, summed since
+ * the last factorisation, stays below what that factorisation cost (the rent-or-buy rule:
+ * never more than twice the better of the two choices made in hindsight). */
 static int linear_solve(pp_newton *nw) {
   if (!nw->tangent_valid) PP_CALL(assemble(nw));
   double t0 = pp_wtime();
+  const pp_chol_stats cs = pp_chol_get_stats(nw->chol);
   if (!nw->factor_current && nw->have_factor && nw->opts.reuse &&
-      nw->pcg_extra < nw->t_fact_last) {
+      nw->pcg_extra < cost_factorise(&cs)) {
     int it = 0;
     double rel = 0;
     memset(nw->du, 0, (size_t)nw->ndof * sizeof(double));
     int rc = pp_chol_pcg(nw->chol, &nw->K, nw->r, nw->du, 1e-3 * nw->opts.rtol, nw->opts.pcg_maxit,
                          &it, &rel);
     nw->st.pcg_iterations += it;
-    nw->pcg_extra += fmax(0.0, pp_wtime() - t0 - nw->t_direct_last);
+    nw->pcg_extra += fmax(0.0, it * cost_pcg_iteration(&cs) - cost_direct(&cs));
     if (rc == 0) {
       nw->st.pcg_solves++;
       nw->st.t_solve += pp_wtime() - t0;
@@ -384,9 +408,8 @@ static int linear_solve(pp_newton *nw) {
   if (!nw->factor_current) PP_CALL(factorise(nw));
   double t1 = pp_wtime();
   PP_CALL(pp_chol_solve(nw->chol, nw->r, nw->du));
-  nw->t_direct_last = pp_wtime() - t1;
   nw->st.direct_solves++;
-  nw->st.t_solve += nw->t_direct_last;
+  nw->st.t_solve += pp_wtime() - t1;
   return 0;
 }
 

@@ -30,6 +30,7 @@
 
 #include "periporo/cholesky.h"
 #include "periporo/csr.h"
+#include "periporo/state.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -105,6 +106,16 @@ const double *pp_newton_last_residual(const pp_newton *nw);
 
 pp_newton_stats pp_newton_get_stats(const pp_newton *nw);
 pp_chol_stats pp_newton_chol_stats(const pp_newton *nw);
+
+/**
+ * Forget the factorisation (the next solve assembles and factorises afresh): the state a
+ * new solver starts in, so that a run continued from a checkpoint taken here follows the
+ * same path as the run that wrote it.
+ */
+void pp_newton_reset(pp_newton *nw);
+
+/** The solver's state for a checkpoint (held bits, statistics); returns the part count. */
+int pp_newton_state(pp_newton *nw, pp_state_part *parts);
 
 /** Number of free (non-prescribed) DOFs, held ones included. */
 int64_t pp_newton_ndof(const pp_newton *nw);
