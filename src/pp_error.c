@@ -75,6 +75,7 @@ const char *pp_error_name(int code) {
     case PP_ERR_NUMERIC: return "numerical failure";
     case PP_ERR_NOT_SPD: return "matrix not positive definite";
     case PP_ERR_INTERNAL: return "internal error";
+    case PP_ERR_INTERRUPTED: return "interrupted";
     default: return "unknown error";
   }
 }

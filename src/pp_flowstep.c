@@ -335,6 +335,28 @@ const double *pp_flowstep_pressure(const pp_flowstep *f) { return f->pr; }
 const double *pp_flowstep_saturation(const pp_flowstep *f) { return f->Sr; }
 pp_flowstep_stats pp_flowstep_get_stats(const pp_flowstep *f) { return f->st; }
 
+void pp_flowstep_reset(pp_flowstep *f) { f->have_factor = 0; }
+
+int pp_flowstep_state(pp_flowstep *f, pp_state_part *parts) {
+  const size_t nb = (size_t)f->n * sizeof(double);
+  int k = 0;
+  parts[k++] = (pp_state_part){"flow.p", f->pr, nb};
+  parts[k++] = (pp_state_part){"flow.p_n", f->pn, nb};
+  parts[k++] = (pp_state_part){"flow.p_star", f->pstar, nb};
+  parts[k++] = (pp_state_part){"flow.Q_n", f->Qn, nb};
+  parts[k++] = (pp_state_part){"flow.Q_pred", f->Qp, nb};
+  parts[k++] = (pp_state_part){"flow.Q", f->Q, nb};
+  parts[k++] = (pp_state_part){"flow.theta_n", f->thn, nb};
+  parts[k++] = (pp_state_part){"flow.theta", f->th, nb};
+  parts[k++] = (pp_state_part){"flow.Sr_n", f->Srn, nb};
+  parts[k++] = (pp_state_part){"flow.chi_n", f->chin, nb};
+  parts[k++] = (pp_state_part){"flow.Sr", f->Sr, nb};
+  parts[k++] = (pp_state_part){"flow.held", f->held, (size_t)f->n};
+  parts[k++] = (pp_state_part){"flow.dt", &f->dt, sizeof f->dt};
+  parts[k++] = (pp_state_part){"flow.stats", &f->st, sizeof f->st};
+  return k;
+}
+
 double pp_flowstep_split_gap(const pp_flowstep *f) {
   double g = 0;
   for (pp_idx i = 0; i < f->n; ++i)

@@ -85,6 +85,157 @@ int pp_output_mkdir(const char *dir) {
   return 0;
 }
 
+/* ------------------------------------------------------------------ checkpoints */
+
+static const char CK_MAGIC[16] = "PERIPORO-CKPT";
+#define CK_VERSION 1u
+#define CK_BOM 0x01020304u
+#define CK_NAME 32
+
+static uint64_t fnv1a(uint64_t h, const void *data, size_t n) {
+  const unsigned char *b = data;
+  for (size_t k = 0; k < n; ++k) h = (h ^ b[k]) * 1099511628211ull;
+  return h;
+}
+
+typedef struct {
+  FILE *f;
+  uint64_t h;
+} ck_out;
+
+static void ck_put(ck_out *o, const void *data, size_t n) {
+  if (n == 0) return;
+  fwrite(data, 1, n, o->f);
+  o->h = fnv1a(o->h, data, n);
+}
+
+int pp_checkpoint_write(const char *path, const char *fingerprint, const pp_state_part *parts,
+                        int nparts) {
+  pp_outfile of;
+  PP_CALL(pp_out_open(path, &of));
+  ck_out o = {of.f, 14695981039346656037ull};
+  const uint32_t head[3] = {CK_VERSION, CK_BOM, (uint32_t)nparts};
+  const uint64_t flen = strlen(fingerprint) + 1;
+  ck_put(&o, CK_MAGIC, sizeof CK_MAGIC);
+  ck_put(&o, head, sizeof head);
+  ck_put(&o, &flen, sizeof flen);
+  ck_put(&o, fingerprint, flen);
+  for (int k = 0; k < nparts; ++k) {
+    char name[CK_NAME] = {0};
+    snprintf(name, sizeof name, "%s", parts[k].name);
+    const uint64_t bytes = parts[k].bytes;
+    ck_put(&o, name, sizeof name);
+    ck_put(&o, &bytes, sizeof bytes);
+    ck_put(&o, parts[k].data, parts[k].bytes);
+  }
+  const uint64_t sum = o.h;
+  fwrite(&sum, sizeof sum, 1, of.f);
+  return pp_out_commit(&of);
+}
+
+void pp_checkpoint_free(pp_checkpoint *c) {
+  free(c->buf);
+  c->buf = NULL;
+  c->len = 0;
+  c->fingerprint = NULL;
+}
+
+static int ck_bad(const char *path, const char *what) {
+  return pp_error_set(PP_ERR_INPUT, __FILE__, __LINE__, __func__,
+                      "%s:1:1: not a usable checkpoint (%s); restart from an earlier copy or start "
+                      "the run again without --restart",
+                      path, what);
+}
+
+int pp_checkpoint_read(const char *path, pp_checkpoint *c) {
+  memset(c, 0, sizeof *c);
+  snprintf(c->path, sizeof c->path, "%s", path);
+  FILE *f = fopen(path, "rb");
+  PP_CHECK(f != NULL, PP_ERR_IO, "cannot read the checkpoint %s: %s; give the results folder of "
+           "a run that wrote one (--restart DIR)", path, strerror(errno));
+  int rc = 0;
+  long len = -1;
+  if (fseek(f, 0, SEEK_END) == 0) len = ftell(f);
+  if (len < 0 || fseek(f, 0, SEEK_SET) != 0) {
+    fclose(f);
+    return pp_error_set(PP_ERR_IO, __FILE__, __LINE__, __func__, "cannot read %s: %s", path,
+                        strerror(errno));
+  }
+  const size_t minlen = sizeof CK_MAGIC + 3 * sizeof(uint32_t) + 2 * sizeof(uint64_t);
+  if ((size_t)len < minlen) {
+    fclose(f);
+    return ck_bad(path, "too short");
+  }
+  rc = pp_alloc((size_t)len, 1, (void **)&c->buf, "checkpoint");
+  if (rc == 0 && fread(c->buf, 1, (size_t)len, f) != (size_t)len)
+    rc = pp_error_set(PP_ERR_IO, __FILE__, __LINE__, __func__, "cannot read %s: %s", path,
+                      strerror(errno));
+  fclose(f);
+  if (rc < 0) {
+    pp_checkpoint_free(c);
+    return rc;
+  }
+  c->len = (size_t)len;
+  uint32_t head[3];
+  uint64_t flen, sum;
+  memcpy(head, c->buf + sizeof CK_MAGIC, sizeof head);
+  memcpy(&flen, c->buf + sizeof CK_MAGIC + sizeof head, sizeof flen);
+  memcpy(&sum, c->buf + c->len - sizeof sum, sizeof sum);
+  const char *why = NULL;
+  if (memcmp(c->buf, CK_MAGIC, sizeof CK_MAGIC) != 0) why = "no checkpoint header";
+  else if (head[1] != CK_BOM) why = "written on a machine of the other byte order";
+  else if (head[0] != CK_VERSION) why = "written by another version of periporo";
+  else if (fnv1a(14695981039346656037ull, c->buf, c->len - sizeof sum) != sum)
+    why = "the checksum does not match: the file is damaged";
+  else if (flen == 0 || flen > c->len - minlen ||
+           c->buf[sizeof CK_MAGIC + sizeof head + sizeof flen + flen - 1] != '\0')
+    why = "bad fingerprint";
+  if (why) {
+    pp_checkpoint_free(c);
+    return ck_bad(path, why);
+  }
+  c->fingerprint = (const char *)c->buf + sizeof CK_MAGIC + sizeof head + sizeof flen;
+  return 0;
+}
+
+const void *pp_checkpoint_find(const pp_checkpoint *c, const char *name, size_t *bytes) {
+  if (!c->buf) return NULL;
+  uint32_t head[3];
+  uint64_t flen;
+  memcpy(head, c->buf + sizeof CK_MAGIC, sizeof head);
+  memcpy(&flen, c->buf + sizeof CK_MAGIC + sizeof head, sizeof flen);
+  size_t at = sizeof CK_MAGIC + sizeof head + sizeof flen + flen;
+  const size_t end = c->len - sizeof(uint64_t);
+  for (uint32_t k = 0; k < head[2]; ++k) {
+    if (at + CK_NAME + sizeof(uint64_t) > end) return NULL;
+    uint64_t n;
+    memcpy(&n, c->buf + at + CK_NAME, sizeof n);
+    const size_t data = at + CK_NAME + sizeof n;
+    if (n > end - data) return NULL;
+    if (strncmp((const char *)c->buf + at, name, CK_NAME) == 0) {
+      if (bytes) *bytes = (size_t)n;
+      return c->buf + data;
+    }
+    at = data + (size_t)n;
+  }
+  return NULL;
+}
+
+int pp_checkpoint_restore(const pp_checkpoint *c, const pp_state_part *parts, int nparts) {
+  for (int k = 0; k < nparts; ++k) {
+    size_t n = 0;
+    const void *d = pp_checkpoint_find(c, parts[k].name, &n);
+    if (!d || n != parts[k].bytes)
+      return pp_error_set(PP_ERR_INPUT, __FILE__, __LINE__, __func__,
+                          "%s:1:1: the checkpoint %s part '%s' (%zu bytes, %zu expected); restart "
+                          "with the scene and --set options the run was started with",
+                          c->path, d ? "has a different" : "lacks the", parts[k].name, n,
+                          parts[k].bytes);
+    if (n) memcpy(parts[k].data, d, n);
+  }
+  return 0;
+}
+
 /* ------------------------------------------------------------------ VTU */
 
 /* Appended-data block: UInt64 byte count, then the bytes. */

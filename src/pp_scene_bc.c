@@ -320,6 +320,8 @@ int pp_scene_read_time_output(pp_scene_ctx *c, const pp_sect *root) {
     return SCENE_ERR(pp_scene_sect_node(&os, "directory")->src,
                      "output.directory is empty; give a directory or leave the key out");
   PP_CALL(pp_scene_read_bool(&os, "pictures", false, &s->output.pictures));
+  PP_CALL(pp_scene_read_int(&os, "checkpoint_every", false, &s->output.checkpoint_every));
+  PP_CALL(pp_scene_read_num(&os, "checkpoint_interval", false, &s->output.checkpoint_interval));
   return 0;
 }
 

@@ -301,7 +301,10 @@ char *pp_scene_to_json(const pp_scene *s) {
   for (int i = 0; i < s->output.ntimes; ++i) put(&b, "%s%.17g", i ? "," : "", s->output.times[i]);
   put(&b, "],\"directory\":");
   put_str(&b, s->output.directory);
-  put(&b, ",\"pictures\":%s}", tf(s->output.pictures));
+  put(&b, ",\"pictures\":%s,\"checkpoint_every\":%d,", tf(s->output.pictures),
+      s->output.checkpoint_every);
+  put_num(&b, "checkpoint_interval", s->output.checkpoint_interval);
+  put(&b, "}");
   put(&b, ",\"probes\":{");
   for (int i = 0; i < s->nprobes; ++i) {
     const pp_probe_def *p = &s->probes[i];

@@ -227,6 +227,12 @@ static const pp_key_def keys[] = {
      .meaning = "output directory"},
     {.path = "output.pictures", .kind = PP_K_BOOL, DEF(1), .def = "true",
      .meaning = "write PNG pictures"},
+    {.path = "output.checkpoint_every", .kind = PP_K_INT, .lo_kind = '[', .lo = 0, DEF(0),
+     .def = "0", .example = "100",
+     .meaning = "accepted steps between checkpoints that a restart continues bitwise (0: none)"},
+    {.path = "output.checkpoint_interval", .kind = PP_K_NUM, D_TIME, GE0, DEF(1800),
+     .def = "30 min", .example = "10 min",
+     .meaning = "wall-clock time between checkpoints (0: none; see README on restarts)"},
 
     {.path = "probes", .kind = PP_K_COLL, .def = "none",
      .meaning = "named probes: a point or a line of points"},

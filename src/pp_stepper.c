@@ -9,10 +9,12 @@
 #define _POSIX_C_SOURCE 200809L
 #include "periporo/stepper.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "periporo/error.h"
 #include "periporo/flowstep.h"
@@ -21,6 +23,7 @@
 #include "periporo/output.h"
 #include "periporo/picture.h"
 #include "periporo/solid.h"
+#include "pp_config.h"
 
 #define CASCADE_CAP 100000 /* re-solves of a followed cascade */
 #define ITER_MAX 50        /* passes of the iterated coupling per step */
@@ -377,7 +380,7 @@ static int write_fields(run *r, double t) {
 
 /* Probe samples: every probe point, or `points` equally spaced points of a probe line, each
  * read at its nearest lattice point (the sample's own coordinates are written too). */
-static int open_probes(run *r) {
+static int open_probes(run *r, int fresh) {
   const pp_scene *s = r->s;
   if (s->nprobes == 0) return 0;
   int total = 0;
@@ -398,6 +401,7 @@ static int open_probes(run *r) {
     }
   }
   r->nsamples = total;
+  if (!fresh) return 0; /* a restart reopens the file where the checkpoint left it */
   char path[1200];
   snprintf(path, sizeof path, "%s/probes.csv", r->dir);
   r->probes = fopen(path, "w");
@@ -605,6 +609,170 @@ static int try_step(run *r, double t, double fscale, int follow_cascade, int *it
   }
 }
 
+/* ------------------------------------------------------------------ checkpoints */
+
+/* What the step loop carries besides the modules' arrays. */
+typedef struct {
+  double t, dt, h_prev, t_now, newmark_dt, water_mass;
+  int64_t step, ncv, hist_bytes, probe_bytes, nbroken;
+  int32_t next_out, cuts, cascade_cuts, flow_its, nout, exact;
+} ck_run;
+
+/* What a checkpoint belongs to: the version, the model's sizes and a hash of the resolved
+ * scene without what may change on a restart (the file's path, the output folder, pictures,
+ * checkpoint settings, time.end and output.times: a restart may extend a run). */
+static int fingerprint(const run *r, char *buf, size_t len) {
+  pp_scene *c = malloc(sizeof *c);
+  PP_CHECK(c != NULL, PP_ERR_NOMEM, "out of memory");
+  *c = *r->s;
+  c->path[0] = '\0';
+  c->output.directory[0] = '\0';
+  c->output.pictures = 0;
+  c->output.checkpoint_every = 0;
+  c->output.checkpoint_interval = 0;
+  c->output.ntimes = 0;
+  c->time.end = 0;
+  char *json = pp_scene_to_json(c);
+  free(c);
+  PP_CHECK(json != NULL, PP_ERR_NOMEM, "out of memory");
+  uint64_t h = 14695981039346656037ull;
+  for (const char *q = json; *q; ++q) h = (h ^ (unsigned char)*q) * 1099511628211ull;
+  free(json);
+  snprintf(buf, len, "periporo %s; scene %s; %dD; %lld points; %lld bonds; scene hash %016llx",
+           PP_VERSION, r->s->name, r->dim, (long long)r->n, (long long)r->b->nbonds,
+           (unsigned long long)h);
+  return 0;
+}
+
+/* Every part of the run's state; the curve parts are sized by cr->ncv. */
+static int state_parts(run *r, ck_run *cr, pp_run_result *res, pp_state_part *pt) {
+  int k = 0;
+  const size_t vd = r->nd * sizeof(double);
+  pt[k++] = (pp_state_part){"run", cr, sizeof *cr};
+  pt[k++] = (pp_state_part){"run.result", res, sizeof *res};
+  pt[k++] = (pp_state_part){"run.u", r->u, vd};
+  pt[k++] = (pp_state_part){"run.u_prev", r->u_prev, vd};
+  pt[k++] = (pp_state_part){"out.times", r->out_t, (PP_MAX_TIMES + 2) * sizeof(double)};
+  pt[k++] = (pp_state_part){"out.names", r->out_name, (PP_MAX_TIMES + 2) * sizeof r->out_name[0]};
+  if (r->dyn) {
+    pt[k++] = (pp_state_part){"newmark.v", r->v, vd};
+    pt[k++] = (pp_state_part){"newmark.a", r->a, vd};
+  }
+  if (r->s->output.pictures) {
+    const size_t cb = (size_t)cr->ncv * sizeof(double);
+    pt[k++] = (pp_state_part){"curves.t", r->cv_t, cb};
+    pt[k++] = (pp_state_part){"curves.r", r->cv_r, cb};
+    pt[k++] = (pp_state_part){"curves.d", r->cv_d, cb};
+    pt[k++] = (pp_state_part){"curves.w", r->cv_w, cb};
+  }
+  if (r->solid) {
+    pt[k++] = (pp_state_part){"solid.q", r->solid->q, (size_t)r->n * sizeof(double)};
+    if (r->solid->state) pt[k++] = (pp_state_part){"solid.state", r->solid->state, (size_t)r->b->nbonds};
+  }
+  if (r->nw) k += pp_newton_state(r->nw, pt + k);
+  if (r->fs) k += pp_flowstep_state(r->fs, pt + k);
+  return k;
+}
+
+static void ckpt_path(const run *r, char *buf, size_t len) {
+  snprintf(buf, len, "%s/checkpoint.bin", r->dir);
+}
+
+/* Write the checkpoint of the state after an accepted step.  `exact`: a sync point — the
+ * solvers then forget their factorisations, as a restarted run starts without any, so the
+ * two continue identically. */
+static int write_checkpoint(run *r, ck_run *cr, int exact) {
+  const double t0 = pp_wtime();
+  char fp[512], path[1200];
+  PP_CALL(fingerprint(r, fp, sizeof fp));
+  cr->water_mass = r->water_mass;
+  cr->flow_its = r->flow_its;
+  cr->h_prev = r->h_prev;
+  cr->t_now = r->t_now;
+  cr->newmark_dt = r->dt;
+  cr->ncv = (int64_t)r->ncv;
+  cr->nout = r->nout;
+  cr->nbroken = r->solid ? r->solid->nbroken : 0;
+  cr->exact = exact;
+  cr->hist_bytes = r->hist ? ftell(r->hist) : 0;
+  cr->probe_bytes = r->probes ? ftell(r->probes) : 0;
+  pp_run_result res = *r->res;
+  pp_state_part pt[PP_STATE_MAX_PARTS];
+  int np = state_parts(r, cr, &res, pt);
+  ckpt_path(r, path, sizeof path);
+  PP_CALL(pp_checkpoint_write(path, fp, pt, np));
+  if (exact) {
+    if (r->nw) pp_newton_reset(r->nw);
+    if (r->fs) pp_flowstep_reset(r->fs);
+  }
+  r->res->checkpoints++;
+  r->res->wall_output += pp_wtime() - t0;
+  return 0;
+}
+
+/* Cut a results file back to what it held at the checkpoint and reopen it for appending. */
+static int reopen_at(const run *r, const char *name, int64_t bytes, FILE **out) {
+  char path[1200];
+  snprintf(path, sizeof path, "%s/%s", r->dir, name);
+  FILE *f = fopen(path, "r+");
+  PP_CHECK(f != NULL, PP_ERR_IO, "cannot reopen %s to continue the run: %s; restart needs the "
+           "results folder as the checkpoint left it", path, strerror(errno));
+  if (fseek(f, 0, SEEK_END) != 0 || ftell(f) < bytes || ftruncate(fileno(f), bytes) != 0 ||
+      fseek(f, 0, SEEK_END) != 0) {
+    fclose(f);
+    return pp_error_set(PP_ERR_IO, __FILE__, __LINE__, __func__,
+                        "%s is shorter than the checkpoint says (%lld bytes); restart needs the "
+                        "results folder as the checkpoint left it", path, (long long)bytes);
+  }
+  *out = f;
+  return 0;
+}
+
+/* Put the run in the state of the checkpoint (after setup; the files are reopened). */
+static int restore_checkpoint(run *r, const pp_checkpoint *ck, ck_run *cr) {
+  char fp[512];
+  PP_CALL(fingerprint(r, fp, sizeof fp));
+  if (strcmp(fp, ck->fingerprint) != 0)
+    return pp_error_set(PP_ERR_INPUT, __FILE__, __LINE__, __func__,
+                        "%s:1:1: the checkpoint belongs to another scene or version (it says "
+                        "'%s'; this run is '%s'); restart with the scene file and --set options "
+                        "the run was started with", ck->path, ck->fingerprint, fp);
+  size_t n = 0;
+  const void *d = pp_checkpoint_find(ck, "run", &n);
+  PP_CHECK(d && n == sizeof *cr, PP_ERR_INPUT, "%s:1:1: the checkpoint has no run state; start "
+           "the run again without --restart", ck->path);
+  memcpy(cr, d, sizeof *cr);
+  /* the curves are grown to the checkpoint's length before their parts are copied */
+  if (r->s->output.pictures && cr->ncv > 0) {
+    double **a[4] = {&r->cv_t, &r->cv_r, &r->cv_d, &r->cv_w};
+    for (int k = 0; k < 4; ++k)
+      PP_CALL(pp_alloc((size_t)cr->ncv + 1024, sizeof(double), (void **)a[k], "curves"));
+    r->capcv = (size_t)cr->ncv + 1024;
+  }
+  pp_run_result res;
+  pp_state_part pt[PP_STATE_MAX_PARTS];
+  int np = state_parts(r, cr, &res, pt);
+  PP_CALL(pp_checkpoint_restore(ck, pt, np));
+  *r->res = res;
+  r->water_mass = cr->water_mass;
+  r->flow_its = cr->flow_its;
+  r->h_prev = cr->h_prev;
+  r->t_now = cr->t_now;
+  r->dt = cr->newmark_dt;
+  r->ncv = (size_t)cr->ncv;
+  r->nout = cr->nout;
+  if (r->solid) {
+    r->solid->nbroken = cr->nbroken;
+    pp_solid_set_q(r->solid, r->solid->q);
+    update_support(r, NULL);
+    pp_solid_damage(r->solid, r->zeta);
+  }
+  if (r->nw) pp_newton_reset(r->nw);
+  PP_CALL(reopen_at(r, "history.csv", cr->hist_bytes, &r->hist));
+  if (r->s->nprobes) PP_CALL(reopen_at(r, "probes.csv", cr->probe_bytes, &r->probes));
+  return 0;
+}
+
 /* ------------------------------------------------------------------ the run */
 
 static void run_free(run *r) {
@@ -753,9 +921,32 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
   /* the scene's model is valid: only now touch the output folder */
   PP_TRY(rc, pp_output_mkdir(r->dir));
   res->started = 1;
-  PP_TRY(rc, open_history(r));
-  PP_TRY(rc, open_probes(r));
-  {
+  const pp_checkpoint *ck = opts ? opts->restart : NULL;
+  double dt = s->time.step, last_report = pp_wtime(), last_ckpt = pp_wtime();
+  int next_out = 0, cuts = 0, cascade_cuts = 0;
+  int64_t step = 0, ck_step = -1;
+  ck_run cr;
+  memset(&cr, 0, sizeof cr);
+  if (ck) { /* continue: the state, the loop and the files as the checkpoint left them */
+    PP_TRY(rc, restore_checkpoint(r, ck, &cr));
+    PP_TRY(rc, open_probes(r, 0));
+    res->started = 1;
+    res->restarted = 1;
+    t = cr.t;
+    dt = cr.dt;
+    step = cr.step;
+    next_out = 0; /* the loop skips the times already passed (output.times may differ) */
+    cuts = cr.cuts;
+    cascade_cuts = cr.cascade_cuts;
+    ck_step = step;
+    if (!r->quiet)
+      fprintf(stderr, "periporo: continuing from %s/checkpoint.bin at t = %.6g s, step %lld%s\n",
+              r->dir, t, (long long)step,
+              cr.exact ? "" : " (taken between sync points: the rest of the run matches an "
+                              "uninterrupted one to the solver tolerance, not bitwise)");
+  } else {
+    PP_TRY(rc, open_history(r));
+    PP_TRY(rc, open_probes(r, 1));
     double t0 = pp_wtime();
     PP_TRY(rc, write_fields(r, 0.0));
     PP_TRY(rc, write_probes(r, 0.0));
@@ -763,10 +954,10 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
   }
   /* force scale for the convergence test: a strain of 1e-6 on one point's bonds */
   const double fscale = r->solid ? 1e-6 * r->solid->kappa * pow(r->p->spacing, r->dim - 1) : 0.0;
-  double dt = s->time.step, last_report = pp_wtime();
-  int next_out = 0, cuts = 0, cascade_cuts = 0;
-  int64_t step = 0;
   const double tiny = 1e-9 * s->time.step;
+#define LOOP_STATE()                                                                     \
+  (cr.t = t, cr.dt = dt, cr.step = step, cr.next_out = next_out, cr.cuts = cuts,        \
+   cr.cascade_cuts = cascade_cuts)
   while (t < s->time.end - tiny && (!opts || !opts->max_steps || step < opts->max_steps)) {
     while (next_out < s->output.ntimes && s->output.times[next_out] <= t + tiny) ++next_out;
     double target = fmin(t + dt, s->time.end);
@@ -797,9 +988,15 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
       if (r->fs) pp_flowstep_undo(r->fs);
       if (cuts >= s->solver.max_cuts) {
         rc = pp_error_trace(rc, __FILE__, __LINE__, __func__);
-        char msg[2048];
-        snprintf(msg, sizeof msg, "step %lld at t = %.6g s (dt = %.3g s) failed after %d cuts: %s",
-                 (long long)step + 1, target, h, cuts, pp_error_message());
+        char msg[2048], why[1500];
+        snprintf(why, sizeof why, "%s", pp_error_message());
+        /* the last accepted state is kept for a look (and a restart with other settings) */
+        LOOP_STATE();
+        int wrc = write_checkpoint(r, &cr, 0);
+        snprintf(msg, sizeof msg, "step %lld at t = %.6g s (dt = %.3g s) failed after %d cuts: %s; %s",
+                 (long long)step + 1, target, h, cuts, why,
+                 wrc == 0 ? "the last accepted step is in checkpoint.bin"
+                          : "no checkpoint could be written");
         rc = pp_error_set(rc, __FILE__, __LINE__, __func__, "%s", msg);
         goto fail;
       }
@@ -857,6 +1054,27 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
       if (dt >= s->time.step) cuts = 0;
       else --cuts;
     }
+    /* checkpoints: every checkpoint_every steps (sync points: exact restarts), every
+     * checkpoint_interval of wall time, and on request (a signal) before stopping */
+    {
+      const int every = s->output.checkpoint_every > 0 && step % s->output.checkpoint_every == 0;
+      const int clock = s->output.checkpoint_interval > 0 &&
+                        pp_wtime() - last_ckpt >= s->output.checkpoint_interval;
+      const int stop = opts && opts->stop && *opts->stop;
+      if (every || clock || stop) {
+        LOOP_STATE();
+        PP_TRY(rc, write_checkpoint(r, &cr, every));
+        last_ckpt = pp_wtime();
+        ck_step = step;
+      }
+      if (stop && t < s->time.end - tiny) {
+        rc = pp_error_set(PP_ERR_INTERRUPTED, __FILE__, __LINE__, __func__,
+                          "stopped on request at t = %.6g s after step %lld; the checkpoint is "
+                          "%s/checkpoint.bin: continue with 'periporo run SCENE --restart %s'",
+                          t, (long long)step, r->dir, r->dir);
+        goto fail;
+      }
+    }
     double now = pp_wtime();
     if ((!opts || !opts->quiet) && now - last_report > 2.0) {
       double eta = (now - w0) / t * (s->time.end - t);
@@ -872,6 +1090,13 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
     PP_TRY(rc, write_curves(r));
     res->wall_output += pp_wtime() - t0;
   }
+  /* the end state (a restart with a later time.end extends the run), unless the last
+   * checkpoint already holds it */
+  if (ck_step != step || step == 0) {
+    LOOP_STATE();
+    PP_TRY(rc, write_checkpoint(r, &cr, 0));
+  }
+#undef LOOP_STATE
 fail:
   if (r->nw) {
     pp_newton_stats ns = pp_newton_get_stats(r->nw);

@@ -30,7 +30,8 @@ typedef enum {
   PP_ERR_OVERFLOW = -4, /**< a size does not fit the index type */
   PP_ERR_NUMERIC = -5,  /**< NaN, divergence, no convergence */
   PP_ERR_NOT_SPD = -6,  /**< matrix not positive definite */
-  PP_ERR_INTERNAL = -7  /**< broken invariant: a bug */
+  PP_ERR_INTERNAL = -7, /**< broken invariant: a bug */
+  PP_ERR_INTERRUPTED = -8 /**< stopped on request (a signal) after writing a checkpoint */
 } pp_err;
 
 /**

@@ -36,6 +36,7 @@
 #include "periporo/fluid.h"
 #include "periporo/points.h"
 #include "periporo/scene.h"
+#include "periporo/state.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -95,6 +96,12 @@ void pp_flowstep_initial_q(const pp_flowstep *f, double *q);
 double pp_flowstep_split_gap(const pp_flowstep *f);
 
 pp_flowstep_stats pp_flowstep_get_stats(const pp_flowstep *f);
+
+/** Forget the factorisation of the flow matrix (see pp_newton_reset). */
+void pp_flowstep_reset(pp_flowstep *f);
+
+/** The state of accepted steps for a checkpoint; returns the part count (≤ 16). */
+int pp_flowstep_state(pp_flowstep *f, pp_state_part *parts);
 
 #ifdef __cplusplus
 }

@@ -17,6 +17,7 @@
 #include <stdio.h>
 
 #include "periporo/points.h"
+#include "periporo/state.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -56,6 +57,34 @@ int pp_output_vtu(const char *path, const pp_points *p, const pp_field *fields, 
 
 /** Write a PVD collection: `n` (time, file name relative to the PVD) pairs. */
 int pp_output_pvd(const char *path, int n, const double *times, const char *const *files);
+
+/* ---------------------------------------------------------------- checkpoints */
+
+/*
+ * A checkpoint file: the magic "PERIPORO-CKPT", the format version, a byte-order mark, a
+ * fingerprint text (what the state belongs to; the caller compares it), then the parts
+ * (name, size, bytes) and an FNV-1a 64 checksum of everything before it.  Written like
+ * every other file: temporary name, fsync, rename.  Host byte order (the mark refuses a
+ * file from a machine of the other order).
+ */
+int pp_checkpoint_write(const char *path, const char *fingerprint, const pp_state_part *parts,
+                        int nparts);
+
+typedef struct pp_checkpoint {
+  unsigned char *buf;      /**< the whole file */
+  size_t len;
+  const char *fingerprint; /**< points into buf (NUL-terminated) */
+  char path[1100];
+} pp_checkpoint;
+
+/** Read and verify a checkpoint (magic, version, byte order, checksum): PP_ERR_IO when it
+ *  cannot be read, PP_ERR_INPUT when it is not a complete checkpoint of this format. */
+int pp_checkpoint_read(const char *path, pp_checkpoint *c);
+/** Address and size of part `name`, NULL when the checkpoint has none. */
+const void *pp_checkpoint_find(const pp_checkpoint *c, const char *name, size_t *bytes);
+/** Copy every part back into place: PP_ERR_INPUT when one is missing or of another size. */
+int pp_checkpoint_restore(const pp_checkpoint *c, const pp_state_part *parts, int nparts);
+void pp_checkpoint_free(pp_checkpoint *c);
 
 /* ---------------------------------------------------------------- JSON text builder */
 

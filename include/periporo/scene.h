@@ -186,6 +186,8 @@ typedef struct pp_scene {
     double times[PP_MAX_TIMES]; /**< s, strictly increasing, within (0, end] */
     char directory[1024];       /**< default "results/<name>" */
     bool pictures;              /**< default true */
+    int checkpoint_every;       /**< steps between exact checkpoints, default 0 (none) */
+    double checkpoint_interval; /**< wall seconds between checkpoints, default 1800 (0: none) */
   } output;
 
   int nprobes;

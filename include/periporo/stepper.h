@@ -25,6 +25,7 @@
 #ifndef PERIPORO_STEPPER_H
 #define PERIPORO_STEPPER_H
 
+#include <signal.h>
 #include <stdint.h>
 
 #include "periporo/model.h"
@@ -34,9 +35,15 @@
 extern "C" {
 #endif
 
+struct pp_checkpoint; /* output.h */
+
 typedef struct {
   int quiet;          /**< no progress on stderr */
   int max_steps;      /**< stop after this many accepted steps (0: no limit; tests) */
+  /** Continue from this checkpoint (read with pp_checkpoint_read from dir), or NULL. */
+  const struct pp_checkpoint *restart;
+  /** Set (by a signal handler) to stop after the current step with a checkpoint; or NULL. */
+  volatile sig_atomic_t *stop;
 } pp_run_opts;
 
 typedef struct {
@@ -53,6 +60,8 @@ typedef struct {
   double boundary_water; /**< kg that entered through the boundaries */
   double water_balance;  /**< water_mass − initial − boundary_water: the balance error, kg */
   double wall_flow;      /**< wall seconds in the flow stage */
+  int64_t checkpoints;   /**< checkpoints written */
+  int restarted;         /**< the run continued from a checkpoint */
 } pp_run_result;
 
 /**

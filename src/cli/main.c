@@ -2,15 +2,18 @@
  * src/cli/main.c — the `periporo` command (the only place that exits).
  *
  *   periporo run [SCENE.yaml] [-o DIR] [--set key.path=value]... [--threads N] [--quiet]
- *                [--max-steps N]
+ *                [--max-steps N] [--restart DIR]
  *   periporo check SCENE.yaml [--set ...] [--json] [--threads N]
  *   periporo keys              # the scene-file reference (Markdown)
  *   periporo --version | --help
  *
  * `run` with no scene runs the default scene (inputs/oblique_crack_2d.yaml, looked up in
  * ./inputs, then in the source tree the program was built from).  Exit status: 0 success,
- * 2 bad command line or bad scene, 1 any other failure; the reason is one line on stderr.
- * Nothing is written to the output folder until the scene and the model are valid.
+ * 2 bad command line or bad scene, 1 any other failure, 128 + the signal's number when
+ * SIGINT or SIGTERM stopped the run (after the current step, with a checkpoint); the reason
+ * is one line on stderr.  Nothing is written to the output folder until the scene and the
+ * model are valid.  `--restart DIR` continues the run whose results are in DIR from its
+ * checkpoint (DIR/checkpoint.bin), with the same scene and --set options.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
@@ -44,13 +47,19 @@ typedef struct {
   int threads;
   int quiet, json;
   int max_steps;
+  const char *restart;
 } options;
+
+/* SIGINT / SIGTERM: the run finishes its step, writes a checkpoint and stops; a second
+ * signal (the handler is reset by the first) ends the process at once. */
+static volatile sig_atomic_t stop_signal = 0;
+static void on_stop_signal(int sig) { stop_signal = sig; }
 
 static void usage(FILE *f) {
   fprintf(f,
           "usage:\n"
           "  periporo run [SCENE.yaml] [-o DIR] [--set key.path=value]... [--threads N] [--quiet]\n"
-          "               [--max-steps N]\n"
+          "               [--max-steps N] [--restart DIR]\n"
           "  periporo check SCENE.yaml [--set key.path=value]... [--json] [--threads N]\n"
           "  periporo keys       print the scene-file reference\n"
           "  periporo --version\n"
@@ -127,6 +136,10 @@ static int parse_args(int argc, char **argv, options *o, int *status) {
         return *status = bad_usage("--max-steps needs a whole number >= 1, not '%s'", val ? val : ""), 1;
       o->max_steps = (int)t;
       ++k;
+    } else if (!strcmp(a, "--restart")) {
+      if (!val) return *status = bad_usage("%s needs the results folder of the run to continue", a), 1;
+      o->restart = val;
+      ++k;
     } else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) {
       o->quiet = 1;
     } else if (!strcmp(a, "--json")) {
@@ -141,6 +154,10 @@ static int parse_args(int argc, char **argv, options *o, int *status) {
   }
   if (!strcmp(o->cmd, "check") && !o->scene)
     return *status = bad_usage("%s needs a scene file", "check"), 1;
+  if (o->restart && strcmp(o->cmd, "run"))
+    return *status = bad_usage("%s is an option of 'run'", "--restart"), 1;
+  if (o->restart && o->outdir && strcmp(o->restart, o->outdir))
+    return *status = bad_usage("--restart continues in its own folder; drop -o %s", o->outdir), 1;
   if (o->json && strcmp(o->cmd, "check"))
     return *status = bad_usage("%s is an option of 'check'", "--json"), 1;
   return 0;
@@ -258,7 +275,9 @@ static char *summary_text(const pp_scene *s, const pp_model *m, const pp_run_res
                 {"pcg_iterations", r->pcg_iterations},
                 {"nnz_matrix", r->nnz_matrix},
                 {"nnz_factor", r->nnz_factor},
-                {"outputs", r->outputs}};
+                {"outputs", r->outputs},
+                {"checkpoints", r->checkpoints},
+                {"restarted", r->restarted}};
   for (size_t k = 0; k < sizeof counts / sizeof counts[0]; ++k) {
     pp_json_key(&j, counts[k].k);
     pp_json_int(&j, counts[k].v);
@@ -317,6 +336,8 @@ static int cmd_run(const options *o) {
   char *summary = NULL;
   pp_run_result res;
   memset(&res, 0, sizeof res);
+  pp_checkpoint ck;
+  memset(&ck, 0, sizeof ck);
   int rc = pp_scene_load(scene, o->sets, o->nsets, &s);
   if (rc < 0) return fail(rc);
   if (!o->quiet) fprintf(stderr, "periporo: scene %s (%dD), building the model\n", s->name, s->dim);
@@ -327,9 +348,22 @@ static int cmd_run(const options *o) {
             (long long)m->sizes.dofs_flow,
             m->sizes.time_points_s + m->sizes.time_cells_s + m->sizes.time_bonds_s,
             threads_in_use());
-  snprintf(dir, sizeof dir, "%s", o->outdir ? o->outdir : s->output.directory);
-  pp_run_opts ro = {o->quiet, o->max_steps};
+  snprintf(dir, sizeof dir, "%s",
+           o->restart ? o->restart : o->outdir ? o->outdir : s->output.directory);
+  if (o->restart) {
+    snprintf(buf, sizeof buf, "%s/checkpoint.bin", dir);
+    PP_TRY(rc, pp_checkpoint_read(buf, &ck));
+  }
+  pp_run_opts ro = {o->quiet, o->max_steps, o->restart ? &ck : NULL, &stop_signal};
+  struct sigaction sa;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_stop_signal;
+  sa.sa_flags = SA_RESETHAND;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, NULL);
+  sigaction(SIGTERM, &sa, NULL);
   int run_rc = pp_run(s, m, dir, &ro, &res);
+  pp_checkpoint_free(&ck);
   if (run_rc < 0 && !res.started) { /* nothing written: a scene or set-up error */
     rc = run_rc;
     goto fail;
@@ -359,8 +393,14 @@ static int cmd_run(const options *o) {
   printf("results in %s/ (fields.pvd opens in ParaView; history.csv; summary.json)\n", dir);
 fail:
   free(summary);
+  pp_checkpoint_free(&ck);
   pp_model_destroy(&m);
   pp_scene_destroy(&s);
+  if (rc == PP_ERR_INTERRUPTED) {
+    fprintf(stderr, "periporo: interrupted by %s: %s\n", stop_signal == SIGTERM ? "SIGTERM" : "SIGINT",
+            pp_error_message());
+    return 128 + (stop_signal ? stop_signal : SIGINT);
+  }
   return rc < 0 ? fail(rc) : 0;
 }
 
