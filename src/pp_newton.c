@@ -423,11 +423,14 @@ int pp_newton_solve(pp_newton *nw, double *u, double fscale) {
     nw->prob.residual(nw->prob.ctx, u, nw->F);
     nw->st.t_residual += pp_wtime() - t0;
     /* gather the free residual, its norm and the worst entry */
-    double nrm2 = 0, worst = -1;
+    double nrm2 = 0, worst = -1, react2 = 0;
     int64_t wdof = -1;
     for (size_t k = 0; k < nd; ++k) {
       int32_t r = nw->dof[k];
-      if (r < 0) continue;
+      if (r < 0) {
+        if (it == 0 && isfinite(nw->F[k])) react2 += nw->F[k] * nw->F[k];
+        continue;
+      }
       double v = nw->held[k / (size_t)dim] ? 0.0 : nw->F[k];
       nw->r[r] = v;
       if (!isfinite(v)) return dof_error(nw, PP_ERR_NUMERIC, r, "the residual is not finite");
@@ -435,7 +438,7 @@ int pp_newton_solve(pp_newton *nw, double *u, double fscale) {
       if (fabs(v) > worst) worst = fabs(v), wdof = r;
     }
     double nrm = sqrt(nrm2);
-    if (it == 0) ref = fmax(nrm, fscale);
+    if (it == 0) ref = fmax(fmax(nrm, fscale), sqrt(react2));
     if (nw->debug) fprintf(stderr, "newton: iteration %d residual %.6e (ref %.3e)\n", it, nrm, ref);
     nw->st.residual = nrm;
     nw->st.worst_dof = wdof;

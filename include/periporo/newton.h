@@ -19,7 +19,11 @@
  * preconditioner (`reuse`): when CG converges within `pcg_maxit` iterations no new
  * factorisation is done; otherwise the matrix is factorised again.
  *
- * Convergence: ‖F_free‖₂ ≤ rtol · max(‖F_free at the first iteration‖₂, fscale) + atol.
+ * Convergence: ‖F_free‖₂ ≤ rtol · max(‖F_free‖₂ at the first iteration, ‖F_prescribed‖₂ at
+ * the first iteration (the reactions: the force level of the state), fscale) + atol.  The
+ * reactions matter when a good predictor leaves a first residual near round-off: the test
+ * must not ask for less than the round-off of the forces the state carries (a region 1e4
+ * times stiffer than `fscale` assumes did not converge otherwise).
  *
  * Thread-safety: one solver per problem; OpenMP inside assembly and callbacks.
  */
