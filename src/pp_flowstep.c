@@ -27,6 +27,7 @@ struct pp_flowstep {
   pp_flow *flow;
   pp_retention ret;
   double phi, Kw, rhow, kappa, p0eff, zeta_fr, dt, pore_volume;
+  const double *kfac; /* per-point factor on kappa (the solid's), or NULL */
   int fixed_stress;
   int32_t *dof;
   int64_t ndof;
@@ -68,10 +69,12 @@ static int porous(const pp_flowstep *f, pp_idx i) { return (f->p->flags[i] & PP_
 
 /* Stiffness of the fixed-stress term, L_i = S_r,n² / κ (0 for the paper's scheme). */
 static double Lterm(const pp_flowstep *f, pp_idx i) {
-  return f->fixed_stress && f->kappa > 0 ? f->Srn[i] * f->Srn[i] / f->kappa : 0.0;
+  if (!f->fixed_stress || !(f->kappa > 0)) return 0.0;
+  return f->Srn[i] * f->Srn[i] / (f->kfac ? f->kfac[i] * f->kappa : f->kappa);
 }
 
 int pp_flowstep_create(const pp_scene *s, const pp_points *p, const pp_bonds *b, double kappa,
+                       const double *kfac,
                        pp_flowstep **out) {
   int rc = 0;
   *out = NULL;
@@ -88,6 +91,7 @@ int pp_flowstep_create(const pp_scene *s, const pp_points *p, const pp_bonds *b,
   f->Kw = s->mat.water_bulk_modulus;
   f->rhow = s->mat.water_density;
   f->kappa = kappa;
+  f->kfac = kfac;
   f->p0eff = s->init.effective_stress;
   f->zeta_fr = s->mat.fracture.damage_threshold;
   f->fixed_stress = s->solver.coupling != PP_COUPLING_PAPER;

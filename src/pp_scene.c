@@ -118,6 +118,7 @@ static int read_boxes(pp_scene_ctx *c, const pp_sect *geo) {
     PP_CALL(pp_scene_read_vec(&es, "min", true, b->min, NULL));
     PP_CALL(pp_scene_read_vec(&es, "max", true, b->max, NULL));
     PP_CALL(pp_scene_read_bool(&es, "porous", false, &b->porous));
+    PP_CALL(pp_scene_read_num(&es, "stiffness_factor", false, &b->stiffness_factor));
     for (int d = 0; d < s->dim; ++d) {
       if (!(b->min[d] < b->max[d]))
         return SCENE_ERR(pp_scene_sect_node(&es, "min")->src,

@@ -105,7 +105,7 @@ static void put_geometry(sbuf *b, const pp_scene *s) {
     put_vec(b, "min", x->min, s->dim, NULL);
     put(b, ",");
     put_vec(b, "max", x->max, s->dim, NULL);
-    put(b, ",\"porous\":%s}", tf(x->porous));
+    put(b, ",\"porous\":%s,\"stiffness_factor\":%.17g}", tf(x->porous), x->stiffness_factor);
   }
   /* pre-cracks: the YAML keys of the scene's dimension */
   put(b, "},\"precracks\":{");

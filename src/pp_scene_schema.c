@@ -76,6 +76,10 @@ static const pp_key_def keys[] = {
      .meaning = "upper corner (> min in every component)"},
     {.path = "geometry.boxes.*.porous", .kind = PP_K_BOOL, DEF(1), .def = "true",
      .meaning = "false: mechanical only, no pore water (e.g. a mould)"},
+    {.path = "geometry.boxes.*.stiffness_factor", .kind = PP_K_NUM, D_NONE, GT0, DEF(1),
+     .def = "1", .example = "1e4",
+     .meaning = "multiplies material.bulk_modulus and shear_modulus for the points of this box "
+                "(points in several boxes take the first; the critical stretch stays the base material's)"},
     {.path = "geometry.precracks", .kind = PP_K_COLL, .def = "none",
      .meaning = "named pre-cracks: bonds crossing them start broken"},
     {.path = "geometry.precracks.*", .kind = PP_K_MAP, .def = "-", .meaning = "one pre-crack"},

@@ -38,6 +38,7 @@ void pp_solid_destroy(pp_solid **ps) {
   free(s->theta);
   free(s->s);
   free(s->dsdt);
+  free(s->kfac);
   free(s->G);
   free(s->state);
   free(s);
@@ -114,6 +115,17 @@ int pp_solid_create(const pp_points *p, const pp_bonds *b, double K, double mu, 
 fail:
   pp_solid_destroy(&s);
   return rc;
+}
+
+int pp_solid_scale_moduli(pp_solid *s, const double *f) {
+  PP_CALL(pp_alloc((size_t)s->p->cap, sizeof(double), (void **)&s->kfac, "modulus factors"));
+  for (pp_idx i = 0; i < s->n; ++i) {
+    s->kfac[i] = f[i];
+    s->a[i] *= f[i];
+    s->bcoef[i] *= f[i];
+    s->dsdt[i] = s->a[i];
+  }
+  return 0;
 }
 
 void pp_solid_set_q(pp_solid *s, const double *q) {
@@ -281,11 +293,14 @@ void pp_solid_force_ref(const pp_solid *s, const double *u, double *f, double *t
       double xi[MAXD], x;
       const double e = ref_extension(p, u, i, j, xi, &x);
       double tij = 0, tji = 0;
+      const double fi = s->kfac ? s->kfac[i] : 1.0, fj = s->kfac ? s->kfac[j] : 1.0;
       if (s->m[i] > 0)
-        tij = dim * s->kappa * theta[i] / s->m[i] * x + s->alpha / s->m[i] * (e - theta[i] * x / dim) +
+        tij = fi * (dim * s->kappa * theta[i] / s->m[i] * x +
+                    s->alpha / s->m[i] * (e - theta[i] * x / dim)) +
               dim * s->q[i] / s->m[i] * x;
       if (s->m[j] > 0)
-        tji = dim * s->kappa * theta[j] / s->m[j] * x + s->alpha / s->m[j] * (e - theta[j] * x / dim) +
+        tji = fj * (dim * s->kappa * theta[j] / s->m[j] * x +
+                    s->alpha / s->m[j] * (e - theta[j] * x / dim)) +
               dim * s->q[j] / s->m[j] * x;
       for (int d = 0; d < dim; ++d) acc[d] += (tij + tji) * xi[d] / x * pp_bond_vfrac(b, k) * p->vol[j];
     }
@@ -453,7 +468,8 @@ double pp_solid_stretch(const pp_solid *s, const double *u, pp_idx i, int64_t k,
   for (int d = 0; d < dim; ++d)
     dot += (p->x[d][j] - p->x[d][i]) * (u[(size_t)j * dim + d] - u[(size_t)i * dim + d]);
   double st = dot * inv_x2(s, k);
-  if (total) st += (s->q[i] + s->q[j]) / (2.0 * dim * s->kappa); /* s − s_h */
+  if (total) /* s − s_h */
+    st += (s->q[i] / pp_solid_kappa(s, i) + s->q[j] / pp_solid_kappa(s, j)) / (2.0 * dim);
   return st;
 }
 
@@ -546,7 +562,7 @@ void pp_solid_uniaxial_moduli(const pp_solid *s, pp_idx i, double *E, double *nu
         double dev[3][3];
         for (int r = 0; r < 3; ++r)
           for (int c = 0; c < 3; ++c) dev[r][c] = eps[r][c] - (r == c && r < dim ? tr / dim : 0);
-        double w = 0.5 * s->kappa * tr * tr, acc = 0;
+        double w = 0.5 * pp_solid_kappa(s, i) * tr * tr, acc = 0;
         for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
           if (!intact(s, k)) continue;
           pp_idx j = b->j[k];
@@ -557,7 +573,7 @@ void pp_solid_uniaxial_moduli(const pp_solid *s, pp_idx i, double *E, double *nu
             for (int c = 0; c < dim; ++c) q += n[r] / x * dev[r][c] * n[c] / x;
           acc += pp_bond_vfrac(b, k) * p->vol[j] * x2 * q * q;
         }
-        w += 0.5 * s->alpha / s->m[i] * acc;
+        w += 0.5 * (s->kfac ? s->kfac[i] : 1.0) * s->alpha / s->m[i] * acc;
         if (!pass) unitW[A] = w;
         else pairW[A][B] = w;
       }

@@ -360,6 +360,18 @@ static int write_fields(run *r, double t) {
     if (por) pr[i] = fp[i], su[i] = fp[i] < 0 ? -fp[i] : 0.0;
     sat[i] = por ? fsat[i] : 0.0;
   }
+  /* no NaN is ever written: a state that reached output with one is a bug upstream */
+  const double *chk[6] = {ux, uy, uz, pr, sat, r->zeta};
+  static const char *const chk_name[6] = {"displacement x", "displacement y", "displacement z",
+                                          "pressure", "saturation", "damage"};
+  for (int c = 0; c < 6; ++c)
+    for (pp_idx i = 0; i < r->n; ++i)
+      if (!isfinite(chk[c][i]))
+        return pp_error_set(PP_ERR_NUMERIC, __FILE__, __LINE__, __func__,
+                            "the %s at point %lld (%.4g, %.4g, %.4g m) is not finite at t = %.6g s; "
+                            "nothing was written for this time",
+                            chk_name[c], (long long)i, r->p->x[0][i], r->p->x[1][i],
+                            r->dim == 3 ? r->p->x[2][i] : 0.0, t);
   pp_field f[5] = {{"displacement", 3, {ux, uy, uz}},
                    {"damage", 1, {r->zeta, NULL, NULL}},
                    {"pressure", 1, {pr, NULL, NULL}},
@@ -811,13 +823,25 @@ static void run_free(run *r) {
 static int setup(run *r) {
   const pp_scene *s = r->s;
   const size_t nd = r->nd, n = (size_t)r->n;
-  if (s->physics.mechanics)
+  if (s->physics.mechanics) {
     PP_CALL(pp_solid_create(r->p, r->b, s->mat.bulk_modulus, s->mat.shear_modulus,
                             s->physics.fracture, &r->solid));
+    int scaled = 0;
+    for (int k = 0; k < s->nboxes; ++k) scaled |= s->boxes[k].stiffness_factor != 1.0;
+    if (scaled) { /* only then: a uniform body keeps no factors */
+      double *f = NULL;
+      PP_CALL(pp_alloc(n, sizeof(double), (void **)&f, "modulus factors"));
+      for (pp_idx i = 0; i < r->n; ++i) f[i] = s->boxes[r->p->box[i]].stiffness_factor;
+      int rc = pp_solid_scale_moduli(r->solid, f);
+      free(f);
+      PP_CALL(rc);
+    }
+  }
   if (s->physics.flow) {
     PP_CALL(pp_alloc(n, 1, (void **)&r->porous_mask, "porous mask"));
     for (pp_idx i = 0; i < r->n; ++i) r->porous_mask[i] = (r->p->flags[i] & PP_PT_POROUS) != 0;
-    PP_CALL(pp_flowstep_create(s, r->p, r->b, r->solid ? r->solid->kappa : 0.0, &r->fs));
+    PP_CALL(pp_flowstep_create(s, r->p, r->b, r->solid ? r->solid->kappa : 0.0,
+                               r->solid ? r->solid->kfac : NULL, &r->fs));
     if (r->solid) {
       r->solid->qhook = pp_flowstep_q;
       r->solid->qctx = r->fs;
@@ -953,7 +977,11 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
     res->wall_output += pp_wtime() - t0;
   }
   /* force scale for the convergence test: a strain of 1e-6 on one point's bonds */
-  const double fscale = r->solid ? 1e-6 * r->solid->kappa * pow(r->p->spacing, r->dim - 1) : 0.0;
+  /* (the softest material's: a stiff box must not loosen the test on a soft one) */
+  double kmin = r->solid ? r->solid->kappa : 0.0;
+  if (r->solid && r->solid->kfac)
+    for (pp_idx i = 0; i < r->n; ++i) kmin = fmin(kmin, pp_solid_kappa(r->solid, i));
+  const double fscale = r->solid ? 1e-6 * kmin * pow(r->p->spacing, r->dim - 1) : 0.0;
   const double tiny = 1e-9 * s->time.step;
 #define LOOP_STATE()                                                                     \
   (cr.t = t, cr.dt = dt, cr.step = step, cr.next_out = next_out, cr.cuts = cuts,        \

@@ -56,8 +56,10 @@ typedef struct {
 
 /**
  * @param[in] kappa  the solid's κ (Pa), for the fixed-stress term; 0 without mechanics
+ * @param[in] kfac   per-point factor on κ (pp_solid.kfac; kept, not copied), or NULL
  */
 int pp_flowstep_create(const pp_scene *s, const pp_points *p, const pp_bonds *b, double kappa,
+                       const double *kfac,
                        pp_flowstep **out);
 void pp_flowstep_destroy(pp_flowstep **f);
 

@@ -43,6 +43,7 @@ typedef struct {
   char name[PP_NAME_MAX];
   double min[3], max[3]; /**< m; unused components of 2D scenes are 0 */
   bool porous;           /**< false: mechanical only (no pressure DOF, no flow), e.g. a mould */
+  double stiffness_factor; /**< multiplies the material's moduli in this box (default 1) */
   pp_src src;
 } pp_box_def;
 

@@ -50,7 +50,8 @@ typedef struct {
   pp_idx n;
   const pp_points *p; /**< not owned */
   const pp_bonds *b;  /**< not owned */
-  double kappa, alpha; /**< κ, α (Pa) */
+  double kappa, alpha; /**< κ, α (Pa) of the base material */
+  double *kfac;  /**< per-point factor on κ and α (a stiffer or softer box), or NULL: all 1 */
   double *m;     /**< weighted volume m_i, m⁵ (2D: m⁴) */
   double *a;     /**< (d κ − α/d) / m_i */
   double *bcoef; /**< α / m_i */
@@ -78,6 +79,18 @@ typedef struct {
 int pp_solid_create(const pp_points *p, const pp_bonds *b, double K, double mu, int fracture,
                     pp_solid **out);
 void pp_solid_destroy(pp_solid **s);
+
+/**
+ * Scale the moduli point by point: κ_i = f_i κ, α_i = f_i α (the force state of point i
+ * uses its own constants; the energy Σ V_i W_i(κ_i, α_i) keeps the tangent symmetric).
+ * Call before any kernel.  @return 0, PP_ERR_NOMEM
+ */
+int pp_solid_scale_moduli(pp_solid *s, const double *f);
+
+/** κ_i (Pa). */
+static inline double pp_solid_kappa(const pp_solid *s, pp_idx i) {
+  return s->kfac ? s->kfac[i] * s->kappa : s->kappa;
+}
 
 /** Set q_i (Pa) for every point (NULL: all zero) and refresh c_i. */
 void pp_solid_set_q(pp_solid *s, const double *q);
