@@ -13,6 +13,7 @@ quick_tests = [
   't302-cholesky',
   't401-solid-lps',
   't402-solid-elastic',
+  't406-solid-biaxial',
   't501-fluid-retention',
   't502-fluid-flow',
   't601-picture',
