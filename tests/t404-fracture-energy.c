@@ -9,13 +9,18 @@
  * (trapezoids over the history's reactions and load displacements of both arms) and
  * U_el = ½ Σ R·u (Clapeyron: the response is linear at a frozen bond set); the new crack
  * length is the number of bonds broken divided by the number of bonds a straight crack
- * cuts per unit length, taken from the pre-crack (bonds_cut / 20 mm).
+ * cuts per unit length, taken from the pre-crack (bonds_cut / 20 mm).  Both choices bias
+ * G low, if anything (end-of-step reactions are post-breakage; a damage band wider than
+ * one line counts more bonds than crack).
  *
- * Measured G = D / Δa ≈ 1.21 G0 (window-independent to ±1 %).  The target of the mechanics
- * work is ±15 %; the 21 % excess is not explained yet (candidates: lattice trapping of a
- * crack that advances bond by bond at δ = 3.05 Δ, the continuum integral behind the s_cr
- * relation against the lattice's bond count, which is 7 % lower across a line).  This test
- * pins the present behaviour: 1.0 ≤ G/G0 ≤ 1.3, so a regression either way shows.
+ * The lattice dissipates more than the continuum relation promises, by a factor that falls
+ * with the horizon ratio m = δ/Δ (the crack advances bond by bond; the tip field is
+ * resolved by m spacings): measured G/G0 = 2.13 (m = 2), 1.22 (m = 3.05, the paper's),
+ * 1.13 (m = 4, Δ = 0.76 mm) and 1.08 (m = 4, Δ = 1 mm); it does not depend on the step (1.219,
+ * 1.219, 1.226 at 0.01, 0.005, 0.0025 s) and rises slightly as δ shrinks at fixed m (1.30
+ * at m = 3.05, Δ = 0.5 mm).  Asserted: at m = 4 the ±15 % target of the mechanics work,
+ * 0.85 ≤ G/G0 ≤ 1.15; at m = 3.05 the present behaviour is pinned, 1.0 ≤ G/G0 ≤ 1.3 (the
+ * target is not met there: README says so), and G(m = 4) < G(m = 3.05) (m-convergence).
  */
 #define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
@@ -48,16 +53,16 @@ static const char *scene =
 static double R[2][MAXR], U[2][MAXR];
 static long broken[MAXR];
 
-int main(int argc, char **argv) {
-  if (argc < 2) return 1;
-  char dir[] = "/tmp/periporo-t404-XXXXXX", path[1200], cmd[4096], line[8192];
+static double dcb(const char *exe, const char *ratio) {
+  char dir[] = "/tmp/periporo-t404-XXXXXX", path[1200], cmd[4096], line[8192], set[128];
+  snprintf(set, sizeof set, "--set discretization.horizon_ratio=%s", ratio);
   CHECK(mkdtemp(dir) != NULL, "mkdtemp");
   snprintf(path, sizeof path, "%s/dcb.yaml", dir);
   FILE *f = fopen(path, "w");
   fputs(scene, f);
   fclose(f);
   /* bonds a straight crack cuts per metre, from the pre-crack */
-  snprintf(cmd, sizeof cmd, "%s check %s --json", argv[1], path);
+  snprintf(cmd, sizeof cmd, "%s check %s %s --json", exe, path, set);
   FILE *pp = popen(cmd, "r");
   size_t n = fread(line, 1, sizeof line - 1, pp);
   line[n] = '\0';
@@ -65,13 +70,13 @@ int main(int argc, char **argv) {
   const char *at = strstr(line, "\"bonds_cut\": ");
   CHECK(at != NULL, "no bonds_cut");
   const double per_m = at ? atof(at + 13) / 0.020 : 1;
-  snprintf(cmd, sizeof cmd, "%s run %s --quiet -o %s/out > /dev/null 2>&1", argv[1], path, dir);
+  snprintf(cmd, sizeof cmd, "%s run %s %s --quiet -o %s/out > /dev/null 2>&1", exe, path, set, dir);
   int st = system(cmd);
   CHECK(WIFEXITED(st) && WEXITSTATUS(st) == 0, "run failed");
   snprintf(path, sizeof path, "%s/out/history.csv", dir);
   f = fopen(path, "r");
   CHECK(f != NULL, "no history");
-  if (!f) return check_status("t404-fracture-energy");
+  if (!f) return NAN;
   int col[5] = {-1, -1, -1, -1, -1}; /* bonds_broken, R_top, u_top, R_bottom, u_bottom */
   const char *names[5] = {"bonds_broken", "reaction_y_top", "load_disp_y_top", "reaction_y_bottom",
                           "load_disp_y_bottom"};
@@ -111,12 +116,20 @@ int main(int argc, char **argv) {
   long nb = 0;
   for (int r = a + 1; r <= b; ++r) nb += broken[r];
   double da = nb / per_m, G = da > 0 ? D / da : 0;
-  printf("crack growth %.2f mm over steps %d..%d, dissipated %.5g J/m, G = %.4f J/m^2 "
+  printf("m = %s: crack growth %.2f mm over steps %d..%d, dissipated %.5g J/m, G = %.4f J/m^2 "
          "(G0 = 1)\n",
-         1e3 * da, a, b, D, G);
+         ratio, 1e3 * da, a, b, D, G);
   CHECK(da > 0.010, "the crack grew only %g m", da);
-  CHECK(G >= 1.0 && G <= 1.3, "G / G0 = %g", G);
   snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
   if (system(cmd) != 0) fprintf(stderr, "could not remove %s\n", dir);
+  return G;
+}
+
+int main(int argc, char **argv) {
+  if (argc < 2) return 1;
+  double g3 = dcb(argv[1], "3.05"), g4 = dcb(argv[1], "4.015");
+  CHECK(g3 >= 1.0 && g3 <= 1.3, "G / G0 = %g at m = 3.05", g3);
+  CHECK(g4 >= 0.85 && g4 <= 1.15, "G / G0 = %g at m = 4", g4);
+  CHECK(g4 < g3, "no m-convergence: %g (m = 4) vs %g (m = 3.05)", g4, g3);
   return check_status("t404-fracture-energy");
 }
