@@ -16,6 +16,8 @@
 
 #define PICARD_MAX 60      /* stage-2 iterations before the step is cut */
 #define PICARD_RTOL 1e-12  /* Σ|R| relative to the pore volume (m³ of water per step) */
+#define BOUND_FACTOR 1e3   /* |p| beyond this many pressure scales of the scene: unstable */
+#define STRAIN_REF 1e-3    /* volumetric strain behind the mechanical pressure scale */
 #define GRAVITY 9.81       /* m/s² */
 
 struct pp_flowstep {
@@ -27,6 +29,7 @@ struct pp_flowstep {
   pp_flow *flow;
   pp_retention ret;
   double phi, Kw, rhow, kappa, p0eff, zeta_fr, dt, pore_volume;
+  double p_bound; /* |p| above which the step is refused as unstable (Pa) */
   const double *kfac; /* per-point factor on kappa (the solid's), or NULL */
   int fixed_stress;
   int32_t *dof;
@@ -95,6 +98,30 @@ int pp_flowstep_create(const pp_scene *s, const pp_points *p, const pp_bonds *b,
   f->p0eff = s->init.effective_stress;
   f->zeta_fr = s->mat.fracture.damage_threshold;
   f->fixed_stress = s->solver.coupling != PP_COUPLING_PAPER;
+  /* The scene's pressure scale: what its conditions can make of the pore water (the initial
+   * suction, suction limits, prescribed pressures, tractions, and the undrained response of
+   * skeleton and water to a volumetric strain of STRAIN_REF, or to the strain a prescribed
+   * displacement imposes on the body, if larger).  A coupled step that ends far beyond it
+   * has gone unstable (an instability of the splitting grows without bound while every
+   * solve converges), so it is refused like any other failed step. */
+  {
+    double scale = fmax(1e3, fabs(s->init.suction)), size = 0, disp = 0;
+    for (int k = 0; k < s->nboxes; ++k)
+      for (int d = 0; d < s->dim; ++d) size = fmax(size, s->boxes[k].max[d] - s->boxes[k].min[d]);
+    for (int g = 0; g < s->nregions; ++g) {
+      const pp_region_def *r = &s->regions[g];
+      if (r->has & PP_BC_PRESSURE) scale = fmax(scale, fabs(r->pressure));
+      if (r->has & PP_BC_EVAPORATION) scale = fmax(scale, r->evap_suction_limit);
+      for (int d = 0; d < s->dim; ++d) {
+        if (r->has & PP_BC_TRACTION) scale = fmax(scale, fabs(r->traction[d]));
+        if (r->disp_comp[d]) disp = fmax(disp, fabs(r->disp[d]));
+        if (r->vel_comp[d]) disp = fmax(disp, fabs(r->vel[d]) * s->time.end);
+      }
+    }
+    const double strain = fmax(STRAIN_REF, size > 0 ? disp / size : 0.0);
+    scale = fmax(scale, (kappa + f->Kw / f->phi) * strain);
+    f->p_bound = BOUND_FACTOR * scale;
+  }
   pp_flow_params par;
   memset(&par, 0, sizeof par);
   par.ret = f->ret;
@@ -299,6 +326,14 @@ int pp_flowstep_solve(pp_flowstep *f, const double *theta, const double *u, cons
     f->st.total_iterations++;
   }
   f->st.t_solve += pp_wtime() - t0;
+  for (pp_idx i = 0; i < f->n; ++i)
+    if (porous(f, i) && !(fabs(f->pr[i]) <= f->p_bound))
+      return pp_error_set(PP_ERR_NUMERIC, __FILE__, __LINE__, __func__,
+                          "the pore pressure at point %lld (%.4g, %.4g m) reached %.3g Pa, beyond "
+                          "%.3g Pa (%g times what the scene's loads and suctions can make): the "
+                          "coupled step is unstable; shorten time.step or try solver.coupling: paper",
+                          (long long)i, f->p->x[0][i], f->p->x[1][i], f->pr[i], f->p_bound,
+                          BOUND_FACTOR);
   return 0;
 }
 

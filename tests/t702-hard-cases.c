@@ -27,6 +27,11 @@
  *     naming the step, the time, the point and the component, after the step was cut to its
  *     limit; a checkpoint of the last accepted state (t = 0) is written; no field file
  *     beyond the initial one.
+ *  7. An unstable coupled scheme: saturated consolidation under the default fixed_stress
+ *     coupling grows a pressure mode without bound while every solve converges; the step
+ *     that passes 1000 times the scene's pressure scale is refused and the run stops with
+ *     exit 1 and a line naming the point and saying the coupled step is unstable (before this
+ *     detector the run went on to 1e12 Pa and wrote it).
  * In every case, no "nan" or "inf" appears in history.csv or probes.csv.
  */
 #define _POSIX_C_SOURCE 200809L
@@ -281,6 +286,16 @@ int main(int argc, char **argv) {
   CHECK(stat(errp, &sb) == 0, "no checkpoint after the failure");
   snprintf(errp, sizeof errp, "%s/fields_00001.vtu", dir);
   CHECK(stat(errp, &sb) != 0, "a field file after the failed step");
+  check_finite(dir);
+
+  /* 7. an unstable splitting is caught */
+  snprintf(dir, sizeof dir, "%s/unstable", root);
+  CHECK_EQ(run(dir, "../inputs/terzaghi_1d.yaml"), 1);
+  snprintf(errp, sizeof errp, "%s.err", dir);
+  err = slurp(errp);
+  CHECK(err && strstr(err, "the pore pressure at point") && strstr(err, "coupled step is unstable"),
+        "unstable message: %s", err ? err : "(none)");
+  free(err);
   check_finite(dir);
 
   snprintf(cmd, sizeof cmd, "rm -rf '%s'", root);
