@@ -81,6 +81,7 @@ endif
 
 if get_option('benchmarks')
   subdir('bench')
+  subdir('profiling')
 endif
 
 summary({

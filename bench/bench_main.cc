@@ -8,6 +8,9 @@
 //   lps_residual/bar3d  one LPS force evaluation (dilatation + force passes) on the bar
 //   lps_tangent/bar3d   the tangent's point blocks of every row (upper part) of the bar
 //   mech_solve/oblique2d assembly + factorisation + solve of the dry wing-crack specimen
+//   flow_residual/bar3d  one evaluation of the nonlocal Darcy inflow Q on the bar
+//   flow_conductivity/bar3d  k_r at the points and the bonds' conductances c_ij / x
+//   flow_matrix/bar3d    the values of the conductance matrix (pattern built once)
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -19,6 +22,7 @@ extern "C" {
 #include "periporo/bonds.h"
 #include "periporo/cells.h"
 #include "periporo/error.h"
+#include "periporo/fluid.h"
 #include "periporo/model.h"
 #include "periporo/points.h"
 #include "periporo/newton.h"
@@ -232,7 +236,107 @@ void BM_mech_solve_oblique2d(benchmark::State &state) {
   pp_csr_free(&c.pat);
 }
 
+// The bar's flow state at its initial suction, built once per case.
+struct bar_flow {
+  bar_model bm{"desiccation_bar_3d.yaml"};
+  pp_flow *flow = nullptr;
+  std::vector<double> p;
+  int64_t bonds = 0;  // directed bonds the kernels visit (rows of porous points)
+  bool ok = false;
+  bar_flow() {
+    if (!bm.ok) return;
+    const pp_scene *s = bm.s;
+    pp_flow_params par{};
+    par.ret = {s->mat.retention.n, s->mat.retention.m, s->mat.retention.air_entry,
+               s->mat.retention.residual, s->mat.retention.maximum};
+    par.conductivity = s->mat.hydraulic_conductivity;
+    par.water_density = s->mat.water_density;
+    par.gravity = 9.81;
+    par.viscosity = s->mat.water_viscosity;
+    const pp_points *pt = bm.m->points;
+    if (pp_flow_create(pt, bm.m->bonds, &par, 0, &flow)) return;
+    p.resize(static_cast<size_t>(pt->n));
+    for (pp_idx i = 0; i < pt->n; ++i) {  // the initial suction, perturbed
+      p[static_cast<size_t>(i)] = -s->init.suction * (1.0 + 0.1 * static_cast<double>((i * 7919) % 100) / 100.0);
+      if (pt->flags[i] & PP_PT_POROUS) bonds += bm.m->bonds->ptr[i + 1] - bm.m->bonds->ptr[i];
+    }
+    pp_flow_update_conductivity(flow, p.data(), nullptr, nullptr, nullptr, 0.5);
+    ok = true;
+  }
+  ~bar_flow() { pp_flow_destroy(&flow); }
+};
+
+void bond_counters(benchmark::State &state, double nb, double bytes) {
+  state.counters["bonds"] = nb;
+  state.counters["bonds_per_s"] = benchmark::Counter(nb, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["bonds_per_s_per_thread"] =
+      benchmark::Counter(nb / threads(), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["stream_bytes_per_s"] =
+      benchmark::Counter(bytes, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["threads"] = threads();
+}
+
+void BM_flow_residual_bar3d(benchmark::State &state) {
+  bar_flow bf;
+  if (!bf.ok) {
+    state.SkipWithError(pp_error_message());
+    return;
+  }
+  std::vector<double> Q(bf.p.size());
+  for (auto _ : state) {
+    pp_flow_rate(bf.flow, bf.p.data(), Q.data());
+    benchmark::DoNotOptimize(Q.data());
+  }
+  // streamed per bond: partner (4 B), conductance (8 B), length class (1 B)
+  const double nb = static_cast<double>(bf.bonds);
+  bond_counters(state, nb, nb * 13.0 + static_cast<double>(bf.p.size()) * (3 * 8 + 1 + 8));
+}
+
+void BM_flow_conductivity_bar3d(benchmark::State &state) {
+  bar_flow bf;
+  if (!bf.ok) {
+    state.SkipWithError(pp_error_message());
+    return;
+  }
+  for (auto _ : state) {
+    pp_flow_update_conductivity(bf.flow, bf.p.data(), nullptr, nullptr, nullptr, 0.5);
+    benchmark::DoNotOptimize(bf.flow->chat);
+  }
+  const double nb = static_cast<double>(bf.bonds);
+  bond_counters(state, nb, nb * 13.0 + static_cast<double>(bf.p.size()) * 24.0);
+}
+
+void BM_flow_matrix_bar3d(benchmark::State &state) {
+  bar_flow bf;
+  if (!bf.ok) {
+    state.SkipWithError(pp_error_message());
+    return;
+  }
+  const pp_points *pt = bf.bm.m->points;
+  std::vector<int32_t> dof(static_cast<size_t>(pt->n), -1);
+  int64_t nd = 0;
+  for (pp_idx i = 0; i < pt->n; ++i)
+    if (pt->flags[i] & PP_PT_POROUS) dof[static_cast<size_t>(i)] = static_cast<int32_t>(nd++);
+  pp_csr a{};
+  if (pp_flow_matrix(bf.flow, dof.data(), nd, &a)) {
+    state.SkipWithError(pp_error_message());
+    return;
+  }
+  for (auto _ : state) {
+    if (pp_flow_matrix(bf.flow, dof.data(), nd, &a)) state.SkipWithError(pp_error_message());
+    benchmark::DoNotOptimize(a.val);
+  }
+  state.counters["nnz"] = static_cast<double>(a.nnz);
+  const double nb = static_cast<double>(bf.bonds);
+  bond_counters(state, nb, nb * 13.0 + static_cast<double>(a.nnz) * 12.0);
+  pp_csr_free(&a);
+}
+
 }  // namespace
+
+BENCHMARK(BM_flow_residual_bar3d)->Name("flow_residual/bar3d")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_flow_conductivity_bar3d)->Name("flow_conductivity/bar3d")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_flow_matrix_bar3d)->Name("flow_matrix/bar3d")->Unit(benchmark::kMillisecond)->UseRealTime();
 
 BENCHMARK(BM_lps_residual_bar3d)->Name("lps_residual/bar3d")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_lps_tangent_bar3d)->Name("lps_tangent/bar3d")->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);

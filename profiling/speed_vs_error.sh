@@ -1,0 +1,92 @@
+#!/bin/sh
+# profiling/speed_vs_error.sh — wall time against error, over step sizes, for the scenes
+# whose reference can be trusted today.
+#
+#   profiling/speed_vs_error.sh [BUILD_DIR] [OUT_DIR]     (defaults: build, results/speed_vs_error)
+#
+# Writes OUT_DIR/speed_vs_error.csv (case,setting,wall_s,error) and speed_vs_error.png
+# (log-log, one curve per case) and prints the table.  Cases:
+#  - drying: the 1D drying column (flow only), time.step 120 s … 2 s, against the same scene
+#    at 0.5 s; error = largest |suction − reference| over the probe line at 1 h, relative to
+#    the reference's largest suction.
+#  - wing3mm: the dry wing crack at 3 mm, time.step 50 s … 2 s, against 0.5 s (the scene's
+#    own step); error = the largest difference of the reaction curve at the run's step times,
+#    relative to the reference's largest reaction.
+#  - tolerance: the wing crack at 3 mm and 10 s steps with the Newton tolerance 1e-4 … 1e-10,
+#    against 1e-12 at the same step (the solver's share of the error).
+# Not here yet: saturated consolidation against the analytic solution (the default coupling
+# is unstable there, README "Status") and the 3D bar (its scene is not calibrated).
+# Each wall time is one whole `periporo run` (model build included), all in this invocation.
+set -eu
+B=${1:-build}
+OUT=${2:-results/speed_vs_error}
+RUN=$B/periporo
+PLOT=$B/profiling/periporo-plot-csv
+for x in "$RUN" "$PLOT"; do
+  [ -x "$x" ] || { echo "speed_vs_error.sh: $x is missing; configure with -Dbenchmarks=true and build" >&2; exit 2; }
+done
+mkdir -p "$OUT"
+TMP=$(mktemp -d)
+trap 'rm -rf "$TMP"' EXIT
+export OMP_WAIT_POLICY=passive PERIPORO_NO_REEXEC=1
+
+# run NAME ARGS... : one run into $TMP/NAME, prints its wall seconds
+run() {
+  name=$1
+  shift
+  s0=$(date +%s.%N)
+  "$RUN" run "$@" -o "$TMP/$name" --quiet --set output.pictures=false > /dev/null
+  s1=$(date +%s.%N)
+  echo "$s0 $s1" | awk '{printf "%.3f", $2 - $1}'
+}
+
+# suction error of probes.csv at the last time against the reference's
+suction_error() {
+  awk -F, 'FNR == 1 { next }
+    FNR == NR { if ($1 != tr) { tr = $1; nr = 0 } ref[++nr] = $6; next }
+    { if ($1 != t) { t = $1; n = 0 } val[++n] = $6 }
+    END { m = 0; e = 0
+      for (k = 1; k <= nr; ++k) { if (ref[k] > m) m = ref[k]; d = val[k] - ref[k]; if (d < 0) d = -d; if (d > e) e = d }
+      printf "%.4g", e / m }' "$1/probes.csv" "$2/probes.csv"
+}
+
+# the reaction curve against the reference's at the run's own step times (the reference's
+# steps include them): largest |R − R_ref| relative to the reference's largest |R|
+curve_error() {
+  awk -F, 'FNR == 1 { for (i = 1; i <= NF; ++i) if ($i == "reaction_y") c = i; next }
+    FNR == NR { r[sprintf("%.6f", $2)] = $c; v = $c < 0 ? -$c : $c; if (v > m) m = v; next }
+    { k = sprintf("%.6f", $2); if (k in r) { d = $c - r[k]; if (d < 0) d = -d; if (d > e) e = d } }
+    END { if (e == 0) e = 1e-16; printf "%.4g", e / m }' "$1/history.csv" "$2/history.csv"
+}
+
+CSV=$OUT/speed_vs_error.csv
+echo "case,setting,wall_s,error" > "$CSV.tmp"
+
+DRY=inputs/drying_column_1d.yaml
+run dry_ref "$DRY" --set time.step=0.5s > /dev/null
+for dt in 120 60 30 10 5 2; do
+  w=$(run dry_$dt "$DRY" --set time.step=${dt}s)
+  echo "drying,time.step=${dt}s,$w,$(suction_error "$TMP/dry_ref" "$TMP/dry_$dt")" >> "$CSV.tmp"
+done
+
+WING="inputs/oblique_crack_2d.yaml --set discretization.spacing=3mm"
+# shellcheck disable=SC2086
+run wing_ref $WING --set time.step=0.5s > /dev/null
+for dt in 50 20 10 5 2; do
+  # shellcheck disable=SC2086
+  w=$(run wing_$dt $WING --set time.step=${dt}s)
+  echo "wing3mm,time.step=${dt}s,$w,$(curve_error "$TMP/wing_ref" "$TMP/wing_$dt")" >> "$CSV.tmp"
+done
+
+# shellcheck disable=SC2086
+run tol_ref $WING --set time.step=10s --set solver.tolerance=1e-12 > /dev/null
+for tol in 1e-4 1e-6 1e-8 1e-10; do
+  # shellcheck disable=SC2086
+  w=$(run tol_$tol $WING --set time.step=10s --set solver.tolerance=$tol)
+  echo "tolerance,solver.tolerance=$tol,$w,$(curve_error "$TMP/tol_ref" "$TMP/tol_$tol")" >> "$CSV.tmp"
+done
+
+mv "$CSV.tmp" "$CSV"
+"$PLOT" "$CSV" "$OUT/speed_vs_error.png"
+column -t -s, "$CSV" 2>/dev/null || cat "$CSV"
+echo "table: $CSV  picture: $OUT/speed_vs_error.png"
