@@ -24,6 +24,8 @@
 #include "periporo/error.h"
 
 #define MAX_MECHANISMS 10000 /* points held as mechanisms in one factorisation at most */
+#define REFRESH_CONTRACTION 0.1 /* refresh: an iteration that cuts the residual by less than
+                                   this factor gets a new tangent */
 
 struct pp_newton {
   pp_newton_problem prob;
@@ -416,7 +418,7 @@ static int linear_solve(pp_newton *nw) {
 int pp_newton_solve(pp_newton *nw, double *u, double fscale) {
   const int dim = nw->dim;
   const size_t nd = (size_t)nw->n * (size_t)dim;
-  double ref = 0;
+  double ref = 0, prev = INFINITY;
   nw->st.iterations = 0;
   for (int it = 0;; ++it) {
     double t0 = pp_wtime();
@@ -448,7 +450,10 @@ int pp_newton_solve(pp_newton *nw, double *u, double fscale) {
     }
     if (it == nw->opts.maxit)
       return dof_error(nw, PP_ERR_NUMERIC, wdof, "Newton did not converge (largest residual)");
-    if (nw->opts.refresh) pp_newton_invalidate(nw); /* a tangent of the current iterate */
+    /* a tangent that depends on u is kept while it still converges fast (modified Newton:
+     * the residual is exact, so the answer is the same), refreshed when it does not */
+    if (nw->opts.refresh && nrm > REFRESH_CONTRACTION * prev) pp_newton_invalidate(nw);
+    prev = nrm;
     PP_CALL(linear_solve(nw));
     for (size_t k = 0; k < nd; ++k) {
       int32_t r = nw->dof[k];

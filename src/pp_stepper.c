@@ -70,7 +70,6 @@ typedef struct {
   pp_run_result *res;
   int quiet;
   pp_flowstep *fs; /* the flow stage (NULL without flow) */
-  int nw_refresh;   /* the Newton tangent is refilled every iteration anyway */
   int cascade;      /* the last failed try was a breakage cascade over the cap */
   FILE *probes;     /* probes.csv, or NULL without probes */
   pp_idx *probe_pt; /* nearest point of every probe sample */
@@ -538,7 +537,7 @@ static int64_t break_bonds(run *r) {
       nb += 2;
     }
   r->solid->nbroken += nb;
-  if (nb && !r->nw_refresh) { /* only the rows around the broken bonds change */
+  if (nb) { /* only the rows around the broken bonds change */
     pp_idx *pts = (pp_idx *)r->work;
     uint8_t *seen = (uint8_t *)(pts + r->n);
     memset(seen, 0, (size_t)r->n);
@@ -561,8 +560,6 @@ static int64_t break_bonds(run *r) {
       }
     }
     pp_newton_invalidate_points(r->nw, pts, np);
-  } else if (nb) {
-    pp_newton_invalidate(r->nw);
   }
   return nb;
 }
@@ -909,7 +906,6 @@ static int setup(run *r) {
                          s->solver.reuse_factor, s->solver.pcg_max_iterations, r->fs != NULL,
                          s->physics.fracture};
   PP_CALL(pp_newton_create(&prob, r->presc, &opts, &r->nw));
-  r->nw_refresh = opts.refresh;
   int64_t pieces = 0, held = update_support(r, &pieces);
   PP_CHECK(held < r->n || r->n == 0, PP_ERR_INPUT,
            "%s: the body has no displacement constraint; add a boundary region with displacement "

@@ -59,7 +59,9 @@ typedef struct {
   int maxit;      /**< Newton iterations per solve (default 20) */
   int reuse;      /**< try CG with the stale factor before refactorising (default 1) */
   int pcg_maxit;  /**< CG iterations before giving up on the stale factor (default 40) */
-  int refresh;    /**< the tangent depends on u: reassemble it at every iteration (default 0) */
+  int refresh;    /**< the tangent depends on u (and the caller's state): reassemble it when an
+                       iteration cut the residual by less than 10x (a solve starts with the
+                       last tangent: modified Newton) (default 0) */
   int hold_mechanisms; /**< hold a point whose pivot is not positive and factorise again (0) */
 } pp_newton_opts;
 
