@@ -10,8 +10,9 @@
 #    at 0.5 s; error = largest |suction − reference| over the probe line at 1 h, relative to
 #    the reference's largest suction.
 #  - wing3mm: the dry wing crack at 3 mm, time.step 50 s … 2 s, against 0.5 s (the scene's
-#    own step); error = the largest difference of the reaction curve at the run's step times,
-#    relative to the reference's largest reaction.
+#    own step); error = the L1-in-time difference of the reaction curve, relative.
+#  - the same two with adaptive steps (time.pressure_change; time.approach and
+#    time.bonds_per_step), each against the same reference.
 #  - tolerance: the wing crack at 3 mm and 10 s steps with the Newton tolerance 1e-4 … 1e-10,
 #    against 1e-12 at the same step (the solver's share of the error).
 # Not here yet: saturated consolidation against the analytic solution (the default coupling
@@ -50,13 +51,21 @@ suction_error() {
       printf "%.4g", e / m }' "$1/probes.csv" "$2/probes.csv"
 }
 
-# the reaction curve against the reference's at the run's own step times (the reference's
-# steps include them): largest |R − R_ref| relative to the reference's largest |R|
+# the reaction curve against the reference's: ∫|R − R_ref| dt / ∫|R_ref| dt over the
+# reference's steps, R interpolated linearly between the run's steps (an L1 norm in time: a
+# load drop that comes a little early or late costs its area, not its height)
 curve_error() {
   awk -F, 'FNR == 1 { for (i = 1; i <= NF; ++i) if ($i == "reaction_y") c = i; next }
-    FNR == NR { r[sprintf("%.6f", $2)] = $c; v = $c < 0 ? -$c : $c; if (v > m) m = v; next }
-    { k = sprintf("%.6f", $2); if (k in r) { d = $c - r[k]; if (d < 0) d = -d; if (d > e) e = d } }
-    END { if (e == 0) e = 1e-16; printf "%.4g", e / m }' "$1/history.csv" "$2/history.csv"
+    FNR == NR { na++; ta[na] = $2 + 0; ra[na] = $c; next }
+    { nb++; tb[nb] = $2 + 0; rb[nb] = $c }
+    END { j = 1
+      for (k = 2; k <= na; ++k) {
+        t = ta[k]; while (j < nb && tb[j + 1] < t) j++
+        if (t <= tb[1]) v = rb[1] * t / tb[1]; else if (j >= nb) v = rb[nb]
+        else v = rb[j] + (t - tb[j]) / (tb[j + 1] - tb[j]) * (rb[j + 1] - rb[j])
+        w = ta[k] - ta[k - 1]; d = v - ra[k]; if (d < 0) d = -d; num += d * w
+        den += (ra[k] < 0 ? -ra[k] : ra[k]) * w }
+      e = num / den; if (e == 0) e = 1e-16; printf "%.4g", e }' "$1/history.csv" "$2/history.csv"
 }
 
 CSV=$OUT/speed_vs_error.csv
@@ -68,6 +77,10 @@ for dt in 120 60 30 10 5 2; do
   w=$(run dry_$dt "$DRY" --set time.step=${dt}s)
   echo "drying,time.step=${dt}s,$w,$(suction_error "$TMP/dry_ref" "$TMP/dry_$dt")" >> "$CSV.tmp"
 done
+for pc in 0.2 0.05 0.01; do
+  w=$(run dry_a$pc "$DRY" --set time.max_step=10min --set time.pressure_change=$pc)
+  echo "drying adaptive,pressure_change=$pc,$w,$(suction_error "$TMP/dry_ref" "$TMP/dry_a$pc")" >> "$CSV.tmp"
+done
 
 WING="inputs/oblique_crack_2d.yaml --set discretization.spacing=3mm"
 # shellcheck disable=SC2086
@@ -76,6 +89,13 @@ for dt in 50 20 10 5 2; do
   # shellcheck disable=SC2086
   w=$(run wing_$dt $WING --set time.step=${dt}s)
   echo "wing3mm,time.step=${dt}s,$w,$(curve_error "$TMP/wing_ref" "$TMP/wing_$dt")" >> "$CSV.tmp"
+done
+for cfg in "0.5 400" "0.25 200" "0.1 100"; do
+  set -- $cfg
+  # shellcheck disable=SC2086
+  w=$(run wing_a$1 $WING --set time.step=5s --set time.max_step=200s --set time.approach=$1 \
+    --set time.bonds_per_step=$2)
+  echo "wing3mm adaptive,approach=$1 bonds_per_step=$2,$w,$(curve_error "$TMP/wing_ref" "$TMP/wing_a$1")" >> "$CSV.tmp"
 done
 
 # shellcheck disable=SC2086

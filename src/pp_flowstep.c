@@ -337,6 +337,13 @@ int pp_flowstep_solve(pp_flowstep *f, const double *theta, const double *u, cons
   return 0;
 }
 
+double pp_flowstep_change(const pp_flowstep *f) {
+  double c = 0;
+  for (pp_idx i = 0; i < f->n; ++i)
+    if (porous(f, i)) c = fmax(c, fabs(f->pr[i] - f->pn[i]) / fmax(fabs(f->pn[i]), 1e3));
+  return c;
+}
+
 void pp_flowstep_accept(pp_flowstep *f) {
   const pp_points *p = f->p;
   double dw = 0, bw = 0;

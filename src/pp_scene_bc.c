@@ -265,6 +265,25 @@ int pp_scene_read_time_output(pp_scene_ctx *c, const pp_sect *root) {
                      pp_scene_echo(step->text, e),
                      pp_scene_echo(pp_scene_sect_node(&ts, "end")->text, e2));
 
+  PP_CALL(pp_scene_read_num(&ts, "max_step", false, &s->time.max_step));
+  PP_CALL(pp_scene_read_num(&ts, "min_step", false, &s->time.min_step));
+  PP_CALL(pp_scene_read_num(&ts, "pressure_change", false, &s->time.pressure_change));
+  PP_CALL(pp_scene_read_int(&ts, "bonds_per_step", false, &s->time.bonds_per_step));
+  PP_CALL(pp_scene_read_num(&ts, "approach", false, &s->time.approach));
+  if (s->time.max_step == 0) s->time.max_step = s->time.step;
+  if (s->time.min_step == 0) s->time.min_step = 1e-3 * s->time.step;
+  {
+    const pp_node *mx = pp_scene_sect_node(&ts, "max_step"), *mn = pp_scene_sect_node(&ts, "min_step");
+    if (s->time.max_step < s->time.step)
+      return SCENE_ERR(mx->src, "time.max_step = '%s' is shorter than time.step; give a longest "
+                       "step >= time.step", pp_scene_echo(mx->text, e));
+    if (s->time.min_step > s->time.step)
+      return SCENE_ERR(mn->src, "time.min_step = '%s' is longer than time.step; give a shortest "
+                       "step <= time.step", pp_scene_echo(mn->text, e));
+  }
+  s->time.adaptive = s->time.pressure_change > 0 || s->time.bonds_per_step > 0 ||
+                     s->time.approach > 0 || s->time.max_step > s->time.step;
+
   /* the coupling enum is ordered as pp_coupling */
   pp_scene_sect_sub(root, "solver", &ss);
   int cp = 0;

@@ -291,6 +291,14 @@ char *pp_scene_to_json(const pp_scene *s) {
   put_num(&b, "end", s->time.end);
   put(&b, ",");
   put_num(&b, "step", s->time.step);
+  put(&b, ",");
+  put_num(&b, "max_step", s->time.max_step);
+  put(&b, ",");
+  put_num(&b, "min_step", s->time.min_step);
+  put(&b, ",");
+  put_num(&b, "pressure_change", s->time.pressure_change);
+  put(&b, ",\"bonds_per_step\":%d,", s->time.bonds_per_step);
+  put_num(&b, "approach", s->time.approach);
   put(&b, "},\"solver\":{\"coupling\":\"%s\",\"tolerance\":%.17g,\"max_iterations\":%d,"
           "\"max_resolves\":%d,\"max_cuts\":%d,\"reuse_factor\":%s,\"pcg_max_iterations\":%d}",
       coupling[s->solver.coupling], s->solver.tolerance, s->solver.max_iterations,

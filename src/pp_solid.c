@@ -493,6 +493,21 @@ int64_t pp_solid_break(pp_solid *s, const double *u, double s_cr, int total) {
   return broken;
 }
 
+double pp_solid_max_stretch(const pp_solid *s, const double *u, int total) {
+  double m = -INFINITY;
+  if (!s->state) return m;
+  const pp_bonds *b = s->b;
+  const pp_idx n = s->n;
+#pragma omp parallel for default(none) shared(s, b, u, n, total) reduction(max : m) schedule(static)
+  for (pp_idx i = 0; i < n; ++i)
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      if (b->j[k] < i || s->state[k]) continue;
+      const double st = pp_solid_stretch(s, u, i, k, total);
+      if (st > m) m = st;
+    }
+  return m;
+}
+
 void pp_solid_protect(pp_solid *s, const uint8_t *mask, double dist) {
   if (!s->state) return;
   const pp_points *p = s->p;

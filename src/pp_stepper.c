@@ -54,6 +54,8 @@ typedef struct {
   /* breakage */
   double s_cr;
   int total;
+  double smax_prev; /* adaptive approach: the largest stretch after the last step */
+  int have_smax;
   int64_t *undo;
   size_t nundo, capundo;
   /* histories */
@@ -502,6 +504,34 @@ static int write_history(run *r, int64_t step, double t, double dt, int its, int
   return 0;
 }
 
+/* ------------------------------------------------------------------ adaptive steps */
+
+/* The next step after an accepted step of length h (the loop proposed `proposed`): the
+ * step grows by at most 2 and shrinks by at most 4 per step towards the targets the scene
+ * sets — the relative pressure change, the bonds broken per step, and the approach of the
+ * most stretched bond to the critical stretch (a step covers at most that fraction of the
+ * time the bond needs at the last step's rate) — within [min_step, max_step].  Every
+ * measure is a maximum or a count, so the steps are the same at any thread count. */
+static double next_step(run *r, double h, double proposed, int64_t broken, double dprel) {
+  const pp_scene *s = r->s;
+  double f = 2.0;
+  if (s->time.pressure_change > 0 && dprel > 0) f = fmin(f, 0.9 * s->time.pressure_change / dprel);
+  if (s->time.bonds_per_step > 0 && broken > 0)
+    f = fmin(f, 0.9 * s->time.bonds_per_step / (double)broken);
+  /* a step shortened to land on an output time says nothing against the proposal */
+  double hn = f >= 1 && h < proposed ? proposed : h * fmax(f, 0.25);
+  if (s->time.approach > 0 && r->solid && r->solid->state) {
+    const double sm = pp_solid_max_stretch(r->solid, r->u, r->total);
+    if (r->have_smax && isfinite(sm) && sm > r->smax_prev) {
+      const double tb = (r->s_cr - sm) / ((sm - r->smax_prev) / h);
+      hn = fmin(hn, s->time.approach * fmax(tb, 0.0));
+    }
+    r->smax_prev = sm;
+    r->have_smax = isfinite(sm);
+  }
+  return fmin(s->time.max_step, fmax(hn, s->time.min_step));
+}
+
 /* ------------------------------------------------------------------ one step */
 
 /* Undo the bonds broken during the step being cut. */
@@ -622,9 +652,9 @@ static int try_step(run *r, double t, double fscale, int follow_cascade, int *it
 
 /* What the step loop carries besides the modules' arrays. */
 typedef struct {
-  double t, dt, h_prev, t_now, newmark_dt, water_mass;
+  double t, dt, h_prev, t_now, newmark_dt, water_mass, smax_prev;
   int64_t step, ncv, hist_bytes, probe_bytes, nbroken;
-  int32_t next_out, cuts, cascade_cuts, flow_its, nout, exact;
+  int32_t next_out, cuts, cascade_cuts, flow_its, nout, exact, have_smax, pad;
 } ck_run;
 
 /* What a checkpoint belongs to: the version, the model's sizes and a hash of the resolved
@@ -695,6 +725,8 @@ static int write_checkpoint(run *r, ck_run *cr, int exact) {
   char fp[512], path[1200];
   PP_CALL(fingerprint(r, fp, sizeof fp));
   cr->water_mass = r->water_mass;
+  cr->smax_prev = r->smax_prev;
+  cr->have_smax = r->have_smax;
   cr->flow_its = r->flow_its;
   cr->h_prev = r->h_prev;
   cr->t_now = r->t_now;
@@ -764,6 +796,8 @@ static int restore_checkpoint(run *r, const pp_checkpoint *ck, ck_run *cr) {
   PP_CALL(pp_checkpoint_restore(ck, pt, np));
   *r->res = res;
   r->water_mass = cr->water_mass;
+  r->smax_prev = cr->smax_prev;
+  r->have_smax = cr->have_smax;
   r->flow_its = cr->flow_its;
   r->h_prev = cr->h_prev;
   r->t_now = cr->t_now;
@@ -1045,6 +1079,7 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
     }
     /* accept */
     cascade_cuts = 0;
+    const double dprel = r->fs ? pp_flowstep_change(r->fs) : 0.0;
     if (r->fs) {
       pp_flowstep_accept(r->fs);
       pp_flowstep_stats fst = pp_flowstep_get_stats(r->fs);
@@ -1073,7 +1108,10 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
       res->wall_output += pp_wtime() - t0;
       ++next_out;
     }
-    if (cuts > 0) { /* grow back towards the scene's step */
+    if (s->time.adaptive) {
+      dt = next_step(r, h, dt, broken, dprel);
+      if (cuts > 0) --cuts;
+    } else if (cuts > 0) { /* grow back towards the scene's step */
       dt = fmin(2 * dt, s->time.step);
       if (dt >= s->time.step) cuts = 0;
       else --cuts;

@@ -168,7 +168,12 @@ typedef struct pp_scene {
 
   struct {
     double end;  /**< s, > 0 */
-    double step; /**< s, > 0, ≤ end */
+    double step; /**< s, > 0, ≤ end; the first step when adaptive */
+    double max_step, min_step; /**< s; resolved: max_step ≥ step ≥ min_step > 0 */
+    double pressure_change;    /**< adaptive target (0: off) */
+    int bonds_per_step;        /**< adaptive target (0: off) */
+    double approach;           /**< adaptive target (0: off) */
+    bool adaptive;             /**< any target set, or max_step > step */
     pp_src src;
   } time;
 

@@ -130,6 +130,9 @@ double pp_solid_stretch(const pp_solid *s, const double *u, pp_idx i, int64_t k,
  */
 int64_t pp_solid_break(pp_solid *s, const double *u, double s_cr, int total);
 
+/** The largest stretch (measure as pp_solid_break) of the intact breakable bonds; −∞ if none. */
+double pp_solid_max_stretch(const pp_solid *s, const double *u, int total);
+
 /** Mark bonds with an end within `dist` (m) of a point of `mask` as unbreakable. */
 void pp_solid_protect(pp_solid *s, const uint8_t *mask, double dist);
 
