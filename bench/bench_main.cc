@@ -122,6 +122,16 @@ struct bar_model {
   }
 };
 
+void bond_counters(benchmark::State &state, double nb, double bytes) {
+  state.counters["bonds"] = nb;
+  state.counters["bonds_per_s"] = benchmark::Counter(nb, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["bonds_per_s_per_thread"] =
+      benchmark::Counter(nb / threads(), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["stream_bytes_per_s"] =
+      benchmark::Counter(bytes, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["threads"] = threads();
+}
+
 void BM_lps_residual_bar3d(benchmark::State &state) {
   bar_model bm("desiccation_bar_3d.yaml");
   if (!bm.ok) {
@@ -138,13 +148,7 @@ void BM_lps_residual_bar3d(benchmark::State &state) {
   const double nb = static_cast<double>(bm.m->bonds->nbonds);
   // streamed per bond and pass: partner (4 B), length class (1 B), state (1 B)
   const double bytes = 2.0 * nb * 6.0 + static_cast<double>(p->n) * (2 * 24 + 6 * 8);
-  state.counters["bonds"] = nb;
-  state.counters["bonds_per_s"] = benchmark::Counter(nb, benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["bonds_per_s_per_thread"] =
-      benchmark::Counter(nb / threads(), benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["stream_bytes_per_s"] =
-      benchmark::Counter(bytes, benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["threads"] = threads();
+  bond_counters(state, nb, bytes);
 }
 
 void BM_lps_tangent_bar3d(benchmark::State &state) {
@@ -265,16 +269,6 @@ struct bar_flow {
   }
   ~bar_flow() { pp_flow_destroy(&flow); }
 };
-
-void bond_counters(benchmark::State &state, double nb, double bytes) {
-  state.counters["bonds"] = nb;
-  state.counters["bonds_per_s"] = benchmark::Counter(nb, benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["bonds_per_s_per_thread"] =
-      benchmark::Counter(nb / threads(), benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["stream_bytes_per_s"] =
-      benchmark::Counter(bytes, benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["threads"] = threads();
-}
 
 void BM_flow_residual_bar3d(benchmark::State &state) {
   bar_flow bf;

@@ -508,9 +508,10 @@ static int write_history(run *r, int64_t step, double t, double dt, int its, int
 
 /* The next step after an accepted step of length h (the loop proposed `proposed`): the
  * step grows by at most 2 and shrinks by at most 4 per step towards the targets the scene
- * sets — the relative pressure change, the bonds broken per step, and the approach of the
- * most stretched bond to the critical stretch (a step covers at most that fraction of the
- * time the bond needs at the last step's rate) — within [min_step, max_step].  Every
+ * sets — the relative pressure change, the bonds broken per step, and, after a step that
+ * broke none, the approach of the most stretched bond to the critical stretch (a step covers
+ * at most that fraction of the time the bond needs at the last step's rate) — within
+ * [min_step, max_step].  Every
  * measure is a maximum or a count, so the steps are the same at any thread count. */
 static double next_step(run *r, double h, double proposed, int64_t broken, double dprel) {
   const pp_scene *s = r->s;
@@ -522,7 +523,9 @@ static double next_step(run *r, double h, double proposed, int64_t broken, doubl
   double hn = f >= 1 && h < proposed ? proposed : h * fmax(f, 0.25);
   if (s->time.approach > 0 && r->solid && r->solid->state) {
     const double sm = pp_solid_max_stretch(r->solid, r->u, r->total);
-    if (r->have_smax && isfinite(sm) && sm > r->smax_prev) {
+    /* the approach guards the onset of breakage; once bonds break, bonds_per_step rules
+     * (at a growing crack's tip a bond is always near its limit) */
+    if (broken == 0 && r->have_smax && isfinite(sm) && sm > r->smax_prev) {
       const double tb = (r->s_cr - sm) / ((sm - r->smax_prev) / h);
       hn = fmin(hn, s->time.approach * fmax(tb, 0.0));
     }
@@ -650,6 +653,12 @@ static int try_step(run *r, double t, double fscale, int follow_cascade, int *it
 
 /* ------------------------------------------------------------------ checkpoints */
 
+/* The run's scalars a checkpoint carries under the same name (the loop's own are set by
+ * LOOP_STATE in pp_run; counts of arrays are below). */
+#define RUN_SCALARS(X) X(water_mass) X(smax_prev) X(have_smax) X(flow_its) X(h_prev) X(t_now)
+#define TO_CK(f) cr->f = r->f;
+#define FROM_CK(f) r->f = cr->f;
+
 /* What the step loop carries besides the modules' arrays. */
 typedef struct {
   double t, dt, h_prev, t_now, newmark_dt, water_mass, smax_prev;
@@ -724,12 +733,7 @@ static int write_checkpoint(run *r, ck_run *cr, int exact) {
   const double t0 = pp_wtime();
   char fp[512], path[1200];
   PP_CALL(fingerprint(r, fp, sizeof fp));
-  cr->water_mass = r->water_mass;
-  cr->smax_prev = r->smax_prev;
-  cr->have_smax = r->have_smax;
-  cr->flow_its = r->flow_its;
-  cr->h_prev = r->h_prev;
-  cr->t_now = r->t_now;
+  RUN_SCALARS(TO_CK)
   cr->newmark_dt = r->dt;
   cr->ncv = (int64_t)r->ncv;
   cr->nout = r->nout;
@@ -795,12 +799,7 @@ static int restore_checkpoint(run *r, const pp_checkpoint *ck, ck_run *cr) {
   int np = state_parts(r, cr, &res, pt);
   PP_CALL(pp_checkpoint_restore(ck, pt, np));
   *r->res = res;
-  r->water_mass = cr->water_mass;
-  r->smax_prev = cr->smax_prev;
-  r->have_smax = cr->have_smax;
-  r->flow_its = cr->flow_its;
-  r->h_prev = cr->h_prev;
-  r->t_now = cr->t_now;
+  RUN_SCALARS(FROM_CK)
   r->dt = cr->newmark_dt;
   r->ncv = (size_t)cr->ncv;
   r->nout = cr->nout;

@@ -24,29 +24,13 @@
 #include <string.h>
 
 #include "check.h"
+#include "solid_problem.h"
 #include "periporo/bonds.h"
 #include "periporo/cells.h"
 #include "periporo/newton.h"
 #include "periporo/points.h"
 #include "periporo/solid.h"
 
-typedef struct {
-  pp_solid *s;
-  const pp_points *p;
-  pp_csr pat;
-} ctx;
-
-static void residual(void *c, const double *u, double *F) {
-  ctx *x = c;
-  pp_solid_force(x->s, u, F);
-  for (pp_idx i = 0; i < x->p->n; ++i)
-    for (int a = 0; a < x->p->dim; ++a) F[(size_t)i * x->p->dim + a] *= x->p->vol[i];
-}
-static void prepare(void *c) { pp_solid_prepare_tangent(((ctx *)c)->s); }
-static void trow(void *c, pp_idx i, int32_t *pos, double *blocks) {
-  ctx *x = c;
-  pp_solid_tangent_row(x->s, &x->pat, i, 1, pos, blocks);
-}
 
 typedef struct {
   double E_meas, nu_meas, E_eff, nu_eff;

@@ -64,6 +64,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "solid_problem.h"
 #include "periporo/bonds.h"
 #include "periporo/cells.h"
 #include "periporo/newton.h"
@@ -77,23 +78,6 @@ enum { NCASE = 2 };
 static const double LOADS[NCASE][2] = {{1e-4, 1e-4}, {1e-4, -0.5e-4}};
 static const char *const LOAD_NAME[NCASE] = {"equal biaxial  ", "unequal biaxial"};
 
-typedef struct {
-  pp_solid *s;
-  const pp_points *p;
-  pp_csr pat;
-} ctx;
-
-static void residual(void *c, const double *u, double *F) {
-  ctx *x = c;
-  pp_solid_force(x->s, u, F);
-  for (pp_idx i = 0; i < x->p->n; ++i)
-    for (int a = 0; a < x->p->dim; ++a) F[(size_t)i * x->p->dim + a] *= x->p->vol[i];
-}
-static void prepare(void *c) { pp_solid_prepare_tangent(((ctx *)c)->s); }
-static void trow(void *c, pp_idx i, int32_t *pos, double *blocks) {
-  ctx *x = c;
-  pp_solid_tangent_row(x->s, &x->pat, i, 1, pos, blocks);
-}
 
 /*
  * The normal block C[a][b] = ∂σ_aa/∂ε_bb of the effective stiffness seen from point i's

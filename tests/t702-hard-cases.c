@@ -43,22 +43,10 @@
 #include <sys/wait.h>
 
 #include "check.h"
+#include "test_files.h"
 
 static const char *exe;
 static char root[] = "/tmp/periporo-t702-XXXXXX";
-
-static char *slurp(const char *path) {
-  FILE *f = fopen(path, "rb");
-  if (!f) return NULL;
-  fseek(f, 0, SEEK_END);
-  long n = ftell(f);
-  fseek(f, 0, SEEK_SET);
-  char *b = malloc((size_t)n + 1);
-  if (b && fread(b, 1, (size_t)n, f) != (size_t)n) n = 0;
-  fclose(f);
-  if (b) b[n] = '\0';
-  return b;
-}
 
 /* Run `periporo run ARGS -o DIR --quiet`, stderr into DIR.err; returns the exit status. */
 static int run(const char *dir, const char *args) {
@@ -71,7 +59,7 @@ static int run(const char *dir, const char *args) {
 
 /* No non-finite number in a results file (case-insensitive "nan" / "inf" tokens). */
 static int finite_file(const char *path) {
-  char *b = slurp(path);
+  char *b = slurp(path, NULL);
   if (!b) return 1; /* absent: nothing written */
   int ok = 1;
   for (char *q = b; *q && ok; ++q) *q = (char)tolower((unsigned char)*q);
@@ -93,7 +81,7 @@ static double summary_num(const char *dir, const char *key) {
   char p[700], k[128];
   snprintf(p, sizeof p, "%s/summary.json", dir);
   snprintf(k, sizeof k, "\"%s\":", key);
-  char *b = slurp(p);
+  char *b = slurp(p, NULL);
   double v = NAN;
   char *at = b ? strstr(b, k) : NULL;
   if (at) v = atof(at + strlen(k));
@@ -186,7 +174,7 @@ int main(int argc, char **argv) {
     double es = slope(&S, 0.020, 0.040), eh = slope(&S, 0.080, 0.100);
     char hp[800];
     snprintf(hp, sizeof hp, "%s/history.csv", dir);
-    char *h = slurp(hp), *last = h ? strrchr(h, '\n') : NULL;
+    char *h = slurp(hp, NULL), *last = h ? strrchr(h, '\n') : NULL;
     if (last && last > h) { /* the final row: reaction_x is column 10 */
       *last = '\0';
       last = strrchr(h, '\n');
@@ -257,7 +245,7 @@ int main(int argc, char **argv) {
            args, dir, errp); /* not quiet: the snap-back line is checked */
   int st = system(cmd);
   CHECK(WIFEXITED(st) && WEXITSTATUS(st) == 0, "cascade run status %d", st);
-  char *err = slurp(errp);
+  char *err = slurp(errp, NULL);
   CHECK(err && strstr(err, "snap-back at t ="), "no snap-back reported");
   free(err);
   double snaps = summary_num(dir, "snapbacks"), cuts = summary_num(dir, "step_cuts"),
@@ -273,7 +261,7 @@ int main(int argc, char **argv) {
                     "--set material.bulk_modulus=1e300Pa --set material.shear_modulus=1e300Pa"),
            1);
   snprintf(errp, sizeof errp, "%s.err", dir);
-  err = slurp(errp);
+  err = slurp(errp, NULL);
   CHECK(err && strstr(err, "step 1 at t =") && strstr(err, "not finite at point") &&
             strstr(err, "component") && strstr(err, "checkpoint.bin"),
         "overflow message: %s", err ? err : "(none)");
@@ -292,7 +280,7 @@ int main(int argc, char **argv) {
   snprintf(dir, sizeof dir, "%s/unstable", root);
   CHECK_EQ(run(dir, "../inputs/terzaghi_1d.yaml"), 1);
   snprintf(errp, sizeof errp, "%s.err", dir);
-  err = slurp(errp);
+  err = slurp(errp, NULL);
   CHECK(err && strstr(err, "the pore pressure at point") && strstr(err, "coupled step is unstable"),
         "unstable message: %s", err ? err : "(none)");
   free(err);

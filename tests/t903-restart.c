@@ -32,6 +32,7 @@
 #include <unistd.h>
 
 #include "check.h"
+#include "test_files.h"
 
 static const char *exe;
 static const char *const SETS[] = {
@@ -75,20 +76,6 @@ static int finish(pid_t pid) {
 static int run_to_end(const char *const *extra, const char *errpath) {
   int st = finish(start(extra, errpath));
   return WIFEXITED(st) ? WEXITSTATUS(st) : 1000 + (WIFSIGNALED(st) ? WTERMSIG(st) : 0);
-}
-
-static char *slurp(const char *path, size_t *len) {
-  FILE *f = fopen(path, "rb");
-  if (!f) return NULL;
-  fseek(f, 0, SEEK_END);
-  long n = ftell(f);
-  fseek(f, 0, SEEK_SET);
-  char *b = malloc((size_t)n + 1);
-  if (b && fread(b, 1, (size_t)n, f) != (size_t)n) n = 0;
-  fclose(f);
-  if (b) b[n] = '\0';
-  if (len) *len = (size_t)n;
-  return b;
 }
 
 static int lines_of(const char *path) {

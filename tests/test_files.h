@@ -1,0 +1,25 @@
+/*
+ * tests/test_files.h — reading a whole results file in the end-to-end tests.
+ */
+#ifndef PERIPORO_TESTS_TEST_FILES_H
+#define PERIPORO_TESTS_TEST_FILES_H
+
+#include <stdio.h>
+#include <stdlib.h>
+
+/** The whole file, NUL-terminated (free it), or NULL; its length in *len when len is given. */
+static char *slurp(const char *path, size_t *len) {
+  FILE *f = fopen(path, "rb");
+  if (!f) return NULL;
+  fseek(f, 0, SEEK_END);
+  long n = ftell(f);
+  fseek(f, 0, SEEK_SET);
+  char *b = n >= 0 ? malloc((size_t)n + 1) : NULL;
+  if (b && fread(b, 1, (size_t)n, f) != (size_t)n) n = 0;
+  fclose(f);
+  if (b) b[n] = '\0';
+  if (len) *len = b ? (size_t)n : 0;
+  return b;
+}
+
+#endif
