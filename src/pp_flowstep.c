@@ -337,10 +337,16 @@ int pp_flowstep_solve(pp_flowstep *f, const double *theta, const double *u, cons
   return 0;
 }
 
-double pp_flowstep_change(const pp_flowstep *f) {
+double pp_flowstep_change(const pp_flowstep *f, const double *zeta, pp_idx *where) {
   double c = 0;
-  for (pp_idx i = 0; i < f->n; ++i)
-    if (porous(f, i)) c = fmax(c, fabs(f->pr[i] - f->pn[i]) / fmax(fabs(f->pn[i]), 1e3));
+  for (pp_idx i = 0; i < f->n; ++i) {
+    if (!porous(f, i) || (zeta && zeta[i] >= f->zeta_fr)) continue;
+    const double d = fabs(f->pr[i] - f->pn[i]) / fmax(fabs(f->pn[i]), 1e3);
+    if (d > c) {
+      c = d;
+      if (where) *where = i;
+    }
+  }
   return c;
 }
 

@@ -56,6 +56,7 @@ typedef struct {
   int total;
   double smax_prev; /* adaptive approach: the largest stretch after the last step */
   int have_smax;
+  int approached;   /* the last step was shortened by the approach target */
   int64_t *undo;
   size_t nundo, capundo;
   /* histories */
@@ -525,9 +526,17 @@ static double next_step(run *r, double h, double proposed, int64_t broken, doubl
     const double sm = pp_solid_max_stretch(r->solid, r->u, r->total);
     /* the approach guards the onset of breakage; once bonds break, bonds_per_step rules
      * (at a growing crack's tip a bond is always near its limit) */
-    if (broken == 0 && r->have_smax && isfinite(sm) && sm > r->smax_prev) {
-      const double tb = (r->s_cr - sm) / ((sm - r->smax_prev) / h);
-      hn = fmin(hn, s->time.approach * fmax(tb, 0.0));
+    /* ... and only while the bond heads for its limit as predicted: after a shortened step
+     * its margin should have fallen to 1 − approach of what it was; if it has not fallen by
+     * half that much, the bond relaxes towards a stretch below the limit and would otherwise
+     * hold the step down for ever */
+    const double margin = r->s_cr - sm, margin_prev = r->s_cr - r->smax_prev;
+    const int heading = !r->approached || margin <= (1.0 - 0.5 * s->time.approach) * margin_prev;
+    r->approached = 0;
+    if (broken == 0 && heading && r->have_smax && isfinite(sm) && sm > r->smax_prev) {
+      const double tb = margin / ((sm - r->smax_prev) / h);
+      const double ha = s->time.approach * fmax(tb, 0.0);
+      if (ha < hn) hn = ha, r->approached = 1;
     }
     r->smax_prev = sm;
     r->have_smax = isfinite(sm);
@@ -655,7 +664,8 @@ static int try_step(run *r, double t, double fscale, int follow_cascade, int *it
 
 /* The run's scalars a checkpoint carries under the same name (the loop's own are set by
  * LOOP_STATE in pp_run; counts of arrays are below). */
-#define RUN_SCALARS(X) X(water_mass) X(smax_prev) X(have_smax) X(flow_its) X(h_prev) X(t_now)
+#define RUN_SCALARS(X) \
+  X(water_mass) X(smax_prev) X(have_smax) X(approached) X(flow_its) X(h_prev) X(t_now)
 #define TO_CK(f) cr->f = r->f;
 #define FROM_CK(f) r->f = cr->f;
 
@@ -663,7 +673,7 @@ static int try_step(run *r, double t, double fscale, int follow_cascade, int *it
 typedef struct {
   double t, dt, h_prev, t_now, newmark_dt, water_mass, smax_prev;
   int64_t step, ncv, hist_bytes, probe_bytes, nbroken;
-  int32_t next_out, cuts, cascade_cuts, flow_its, nout, exact, have_smax, pad;
+  int32_t next_out, cuts, cascade_cuts, flow_its, nout, exact, have_smax, approached;
 } ck_run;
 
 /* What a checkpoint belongs to: the version, the model's sizes and a hash of the resolved
@@ -1012,6 +1022,7 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
     for (pp_idx i = 0; i < r->n; ++i) kmin = fmin(kmin, pp_solid_kappa(r->solid, i));
   const double fscale = r->solid ? 1e-6 * kmin * pow(r->p->spacing, r->dim - 1) : 0.0;
   const double tiny = 1e-9 * s->time.step;
+  const int debug_steps = getenv("PERIPORO_DEBUG_STEPS") != NULL; /* say why steps are cut */
 #define LOOP_STATE()                                                                     \
   (cr.t = t, cr.dt = dt, cr.step = step, cr.next_out = next_out, cr.cuts = cuts,        \
    cr.cascade_cuts = cascade_cuts)
@@ -1057,6 +1068,9 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
         rc = pp_error_set(rc, __FILE__, __LINE__, __func__, "%s", msg);
         goto fail;
       }
+      if (debug_steps)
+        fprintf(stderr, "periporo: step to t = %.9g s (dt = %.3g s) cut: %s\n", target, h,
+                pp_error_message());
       pp_error_clear();
       cascade_cuts = r->cascade ? cascade_cuts + 1 : 0;
       dt = 0.5 * h;
@@ -1078,7 +1092,12 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
     }
     /* accept */
     cascade_cuts = 0;
-    const double dprel = r->fs ? pp_flowstep_change(r->fs) : 0.0;
+    pp_idx dp_at = -1;
+    if (r->solid) pp_solid_damage(r->solid, r->zeta);
+    const double dprel = r->fs ? pp_flowstep_change(r->fs, r->solid ? r->zeta : NULL, &dp_at) : 0.0;
+    if (debug_steps && dp_at >= 0)
+      fprintf(stderr, "periporo: step %lld: pressure change %.3g at point %lld\n",
+              (long long)step + 1, dprel, (long long)dp_at);
     if (r->fs) {
       pp_flowstep_accept(r->fs);
       pp_flowstep_stats fst = pp_flowstep_get_stats(r->fs);

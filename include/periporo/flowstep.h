@@ -81,8 +81,13 @@ int pp_flowstep_solve(pp_flowstep *f, const double *theta, const double *u, cons
  *  stage 2 instead of Q_n (repeated until p* = p, the scheme is fully implicit). */
 void pp_flowstep_iterate(pp_flowstep *f);
 
-/** The step's largest |p − p_n| / max(|p_n|, 1 kPa) over porous points (before accepting). */
-double pp_flowstep_change(const pp_flowstep *f);
+/**
+ * The step's largest |p − p_n| / max(|p_n|, 1 kPa) over porous points (before accepting),
+ * leaving out fracture points (ζ ≥ ζ_fr, when zeta is given): their pressure follows the
+ * crack's opening, not the drying the step should resolve.
+ * @param[in] where  optional: the point of the largest change
+ */
+double pp_flowstep_change(const pp_flowstep *f, const double *zeta, pp_idx *where);
 
 /** Accept the step: p_n ← p, θ_n ← θ, refresh S_r,n, χ_n, Q_n; add to the water balance. */
 void pp_flowstep_accept(pp_flowstep *f);
