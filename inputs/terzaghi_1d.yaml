@@ -4,12 +4,16 @@
 # Analytic: p(z, t) = Σ 2 p0 / M sin(M z' / h) exp(−M² c_v t / h²), M = π (2m + 1) / 2, z' the
 # depth below the drained top, c_v = k_w (K + 4μ/3) / (ρ_w g), p0 = 10 kPa (incompressible
 # grains, water stiff enough to be irrelevant).  c_v = 4.5e-5 m²/s: T = 1 at 222 s.
+# The strip is 40 mm wide (16 points, 5 horizons) and read along its middle: a strip one
+# horizon wide is all surface skin and takes only ~8 of the 10 kPa at loading.
+# Default coupling (fixed_stress with its extra passes): stable and accurate at every step;
+# tests/t506 sweeps the step and runs `solver.coupling: paper` beside it.
 name: terzaghi_1d
 dimension: 2
 physics: {mechanics: true, flow: true, fracture: false}
 geometry:
   boxes:
-    column: {min: [0 mm, 0 mm], max: [10 mm, 100 mm]}
+    column: {min: [0 mm, 0 mm], max: [40 mm, 100 mm]}
 discretization: {spacing: 2.5 mm}
 material:
   density: 2000 kg/m^3
@@ -30,4 +34,4 @@ time: {end: 222 s, step: 1 s}
 output:
   times: [22.2 s, 111 s, 222 s]
 probes:
-  axis: {line: {from: [5 mm, 1.25 mm], to: [5 mm, 98.75 mm], points: 40}}
+  axis: {line: {from: [18.75 mm, 1.25 mm], to: [18.75 mm, 98.75 mm], points: 40}}

@@ -32,6 +32,7 @@ struct pp_flowstep {
   double p_bound; /* |p| above which the step is refused as unstable (Pa) */
   const double *kfac; /* per-point factor on kappa (the solid's), or NULL */
   int fixed_stress;
+  int fixed_p;      /* coupling `iterated` after its first pass: stage 1 at p* = the last p */
   int32_t *dof;
   int64_t ndof;
   uint8_t *fixedp; /* prescribed pressure */
@@ -39,6 +40,7 @@ struct pp_flowstep {
   double *smax;    /* suction limit per point (0: none) */
   double *sink;    /* r_i, 1/s */
   double *pr, *pn, *pstar, *Qn, *Qp, *Q, *thn, *th, *Srn, *chin, *Sr, *R, *dp;
+  double *dn; /* d_i = −∂Q_i/∂p_i of step n (1/(Pa s)), for the stabilised predictor */
   pp_csr A, J;
   int64_t *diag_at; /* position of each DOF row's diagonal */
   uint8_t *hdof;    /* held flag per DOF */
@@ -57,7 +59,7 @@ void pp_flowstep_destroy(pp_flowstep **pf) {
   free(f->smax);
   free(f->sink);
   double **arr[] = {&f->pr, &f->pn, &f->pstar, &f->Qn, &f->Qp, &f->Q, &f->thn, &f->th,
-                    &f->Srn, &f->chin, &f->Sr, &f->R, &f->dp};
+                    &f->Srn, &f->chin, &f->Sr, &f->R, &f->dp, &f->dn};
   for (size_t k = 0; k < sizeof arr / sizeof arr[0]; ++k) free(*arr[k]);
   free(f->J.val); /* J shares A's pattern */
   pp_csr_free(&f->A);
@@ -69,6 +71,14 @@ void pp_flowstep_destroy(pp_flowstep **pf) {
 }
 
 static int porous(const pp_flowstep *f, pp_idx i) { return (f->p->flags[i] & PP_PT_POROUS) != 0; }
+
+/* d_i = A_ii / V_i from the last assembled flow matrix: how fast point i alone drains. */
+static void local_rates(pp_flowstep *f) {
+  for (pp_idx i = 0; i < f->n; ++i) {
+    const int32_t r = f->dof[i];
+    f->dn[i] = r >= 0 ? f->A.val[f->diag_at[r]] / f->p->vol[i] : 0.0;
+  }
+}
 
 /* Stiffness of the fixed-stress term, L_i = S_r,n² / κ (0 for the paper's scheme). */
 static double Lterm(const pp_flowstep *f, pp_idx i) {
@@ -137,7 +147,7 @@ int pp_flowstep_create(const pp_scene *s, const pp_points *p, const pp_bonds *b,
   PP_TRY(rc, pp_alloc(n, 1, (void **)&f->held, "suction limits"));
   PP_TRY(rc, pp_alloc(n, sizeof(double), (void **)&f->smax, "suction limits"));
   PP_TRY(rc, pp_alloc(n, sizeof(double), (void **)&f->sink, "boundary fluxes"));
-  double **arr[] = {&f->pr, &f->pn, &f->pstar, &f->Qn, &f->Qp, &f->Q, &f->thn, &f->th, &f->Srn, &f->chin, &f->Sr};
+  double **arr[] = {&f->pr, &f->pn, &f->pstar, &f->Qn, &f->Qp, &f->Q, &f->thn, &f->th, &f->Srn, &f->chin, &f->Sr, &f->dn};
   for (size_t k = 0; k < sizeof arr / sizeof arr[0]; ++k)
     PP_TRY(rc, pp_alloc(n, sizeof(double), (void **)arr[k], "flow state"));
 
@@ -184,6 +194,7 @@ int pp_flowstep_create(const pp_scene *s, const pp_points *p, const pp_bonds *b,
     PP_TRY(rc, pp_alloc((size_t)nd, sizeof(int64_t), (void **)&f->diag_at, "flow matrix"));
     PP_TRY(rc, pp_alloc((size_t)nd, 1, (void **)&f->hdof, "flow matrix"));
     for (int64_t r = 0; r < nd; ++r) f->diag_at[r] = f->A.ptr[r]; /* diagonal first */
+    local_rates(f);
     PP_TRY(rc, pp_chol_create(&f->chol));
     PP_TRY(rc, pp_chol_analyse(f->chol, &f->J));
   }
@@ -197,11 +208,10 @@ fail:
 void pp_flowstep_begin(pp_flowstep *f, double dt) {
   f->dt = dt;
   memcpy(f->Qp, f->Qn, (size_t)f->n * sizeof(double)); /* the predictor's inflow: Q_n */
+  f->fixed_p = 0;
 }
 
-void pp_flowstep_iterate(pp_flowstep *f) {
-  memcpy(f->Qp, f->Q, (size_t)f->n * sizeof(double)); /* the last stage 2's inflow */
-}
+void pp_flowstep_iterate(pp_flowstep *f) { f->fixed_p = 1; }
 
 void pp_flowstep_q(void *ctx, pp_idx i, double theta, double *q, double *dq) {
   pp_flowstep *f = ctx;
@@ -211,12 +221,22 @@ void pp_flowstep_q(void *ctx, pp_idx i, double theta, double *q, double *dq) {
     return;
   }
   double ps, g = 0.0;
-  if (f->fixedp[i] || f->held[i]) {
+  if (f->fixedp[i] || f->held[i] || f->fixed_p) {
     ps = f->pr[i];
   } else {
-    ps = f->pn[i] + (f->dt * (f->Qp[i] + f->sink[i]) - f->Srn[i] * (theta - f->thn[i])) / f->chin[i];
+    /* The stabilised couplings take the point's own drainage implicitly, Q_i(p*) ≈ Q_n,i −
+     * d_i (p* − p_n), so the storage becomes χ_n + Δt d_i (the paper's scheme: χ_n).  Pressure
+     * patterns the skeleton cannot take up (a checkerboard along a lattice axis; any
+     * pattern that only varies across a direction whose displacement is held) get no
+     * volume change from the mechanics, so with χ_n alone the predictor's flux term grows
+     * them by Δt λ/χ per step: ~1e2–1e6 in saturated soil with stiff water and at cubic-law
+     * fracture points.  With Δt d_i they stay bounded for any step (λ ≤ 2 max d_i), and the
+     * fixed-stress passes of stage 2 damp them.  Where χ_n ≫ Δt d_i (unsaturated soil) it
+     * is the paper's predictor. */
+    const double chi = f->chin[i] + (f->fixed_stress ? f->dt * f->dn[i] : 0.0);
+    ps = f->pn[i] + (f->dt * (f->Qp[i] + f->sink[i]) - f->Srn[i] * (theta - f->thn[i])) / chi;
     double sr = pp_fluid_saturation(&f->ret, ps), dsr = pp_fluid_dsaturation(&f->ret, ps);
-    g = (sr + ps * dsr) * f->Srn[i] / f->chin[i];
+    g = (sr + ps * dsr) * f->Srn[i] / chi;
   }
   f->pstar[i] = ps;
   *q = f->p0eff - pp_fluid_saturation(&f->ret, ps) * ps;
@@ -376,6 +396,7 @@ void pp_flowstep_accept(pp_flowstep *f) {
     f->chin[i] = pp_fluid_storage(&f->ret, f->phi, f->Kw, f->pr[i]);
     f->Qn[i] = f->Q[i];
   }
+  if (f->ndof > 0) local_rates(f);
 }
 
 void pp_flowstep_undo(pp_flowstep *f) {
@@ -403,15 +424,21 @@ int pp_flowstep_state(pp_flowstep *f, pp_state_part *parts) {
   parts[k++] = (pp_state_part){"flow.Sr_n", f->Srn, nb};
   parts[k++] = (pp_state_part){"flow.chi_n", f->chin, nb};
   parts[k++] = (pp_state_part){"flow.Sr", f->Sr, nb};
+  parts[k++] = (pp_state_part){"flow.d_n", f->dn, nb};
+  parts[k++] = (pp_state_part){"flow.fixed_p", &f->fixed_p, sizeof f->fixed_p};
   parts[k++] = (pp_state_part){"flow.held", f->held, (size_t)f->n};
   parts[k++] = (pp_state_part){"flow.dt", &f->dt, sizeof f->dt};
   parts[k++] = (pp_state_part){"flow.stats", &f->st, sizeof f->st};
   return k;
 }
 
-double pp_flowstep_split_gap(const pp_flowstep *f) {
-  double g = 0;
+double pp_flowstep_split_gap(const pp_flowstep *f, double *dpmax) {
+  double g = 0, c = 0;
   for (pp_idx i = 0; i < f->n; ++i)
-    if (porous(f, i)) g = fmax(g, fabs(f->pr[i] - f->pstar[i]));
+    if (porous(f, i)) {
+      g = fmax(g, fabs(f->pr[i] - f->pstar[i]));
+      c = fmax(c, fabs(f->pr[i] - f->pn[i]));
+    }
+  if (dpmax) *dpmax = c;
   return g;
 }

@@ -26,8 +26,11 @@
 #include "pp_config.h"
 
 #define CASCADE_CAP 100000 /* re-solves of a followed cascade */
-#define ITER_MAX 50        /* passes of the iterated coupling per step */
-#define ITER_TOL_PA 1e-3   /* |p − p*| at which the iterated coupling stops, Pa */
+#define ITER_MAX 100       /* fixed-stress passes per step before the step is cut */
+#define ITER_TOL_PA 1e-3   /* |p − p*| below which the passes stop whatever the step's change, Pa */
+#define SPLIT_ONE_FS 0.2   /* fixed_stress: one pass is enough when |p − p*| ≤ this × max |p − p_n| */
+#define SPLIT_TOL_FS 1e-2  /* fixed_stress: otherwise passes until |p − p*| ≤ this × max |p − p_n| */
+#define SPLIT_TOL_IT 1e-4  /* iterated: the same, tight */
 #define GRAVITY 9.81       /* m/s² (MODEL.md constants) */
 
 typedef struct {
@@ -57,6 +60,7 @@ typedef struct {
   double smax_prev; /* adaptive approach: the largest stretch after the last step */
   int have_smax;
   int approached;   /* the last step was shortened by the approach target */
+  int passes;       /* stage 1–2 passes of the last step */
   int64_t *undo;
   size_t nundo, capundo;
   /* histories */
@@ -621,7 +625,10 @@ static int try_step(run *r, double t, double fscale, int follow_cascade, int *it
   }
   apply_prescribed(r, t);
   if (r->fs) pp_flowstep_begin(r->fs, t - r->t_now);
-  const int iterated = r->fs && r->solid && r->s->solver.coupling == PP_COUPLING_ITERATED;
+  const pp_coupling cpl = r->s->solver.coupling;
+  const int passes = r->fs && r->solid && cpl != PP_COUPLING_PAPER;
+  const double split_tol = cpl == PP_COUPLING_ITERATED ? SPLIT_TOL_IT : SPLIT_TOL_FS;
+  r->passes = 0;
   for (int pass = 0;; ++pass) {
     /* ---- stage 1: mechanics (with the pressure predictor when flow is on), breakage */
     for (; r->solid;) {
@@ -648,14 +655,22 @@ static int try_step(run *r, double t, double fscale, int follow_cascade, int *it
     }
     PP_CALL(pp_flowstep_solve(r->fs, r->solid ? r->solid->theta : NULL, r->u,
                               r->solid ? r->solid->state : NULL, zeta));
-    if (!iterated) return 0;
-    /* ---- iterated coupling: repeat both stages until the predicted pressure is the solved one */
-    const double gap = pp_flowstep_split_gap(r->fs);
-    if (gap <= ITER_TOL_PA) return 0;
+    r->passes = pass + 1;
+    if (!passes) return 0;
+    /* ---- fixed-stress passes: while stage 1 ran at a pressure too far from the solved one,
+     * repeat both stages with stage 1 at the last p (one pass where the split is accurate) */
+    double dpmax = 0;
+    const double gap = pp_flowstep_split_gap(r->fs, &dpmax);
+    /* one pass where the split is accurate (weakly coupled, unsaturated soil: the gap is a few
+     * per cent of the step's change), passes to a tight gap where it is not (saturated soil
+     * with stiff water: the first gap is most of the change) */
+    const double tol = pass == 0 && cpl == PP_COUPLING_FIXED_STRESS ? SPLIT_ONE_FS : split_tol;
+    if (gap <= fmax(ITER_TOL_PA, tol * dpmax)) return 0;
     if (pass >= ITER_MAX)
       return pp_error_set(PP_ERR_NUMERIC, __FILE__, __LINE__, __func__,
-                          "the iterated coupling did not converge in %d passes (|p - p*| = %.3g Pa)",
-                          ITER_MAX, gap);
+                          "the fixed-stress passes did not converge in %d (|p - p*| = %.3g Pa, "
+                          "%.3g of the step's pressure change)",
+                          ITER_MAX, gap, gap / fmax(dpmax, 1e-300));
     pp_flowstep_iterate(r->fs);
   }
 }
@@ -1096,8 +1111,8 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
     if (r->solid) pp_solid_damage(r->solid, r->zeta);
     const double dprel = r->fs ? pp_flowstep_change(r->fs, r->solid ? r->zeta : NULL, &dp_at) : 0.0;
     if (debug_steps && dp_at >= 0)
-      fprintf(stderr, "periporo: step %lld: pressure change %.3g at point %lld\n",
-              (long long)step + 1, dprel, (long long)dp_at);
+      fprintf(stderr, "periporo: step %lld: pressure change %.3g at point %lld, %d passes\n",
+              (long long)step + 1, dprel, (long long)dp_at, r->passes);
     if (r->fs) {
       pp_flowstep_accept(r->fs);
       pp_flowstep_stats fst = pp_flowstep_get_stats(r->fs);

@@ -276,14 +276,29 @@ int main(int argc, char **argv) {
   CHECK(stat(errp, &sb) != 0, "a field file after the failed step");
   check_finite(dir);
 
-  /* 7. an unstable splitting is caught */
-  snprintf(dir, sizeof dir, "%s/unstable", root);
-  CHECK_EQ(run(dir, "../inputs/terzaghi_1d.yaml"), 1);
-  snprintf(errp, sizeof errp, "%s.err", dir);
-  err = slurp(errp, NULL);
-  CHECK(err && strstr(err, "the pore pressure at point") && strstr(err, "coupled step is unstable"),
-        "unstable message: %s", err ? err : "(none)");
-  free(err);
+  /* 7. saturated consolidation with stiff pore water at a long step (Δt λ/χ ~ 1e5 at grid
+   * scale; the one-pass split of MODEL.md blew up here: pressure patterns the laterally held
+   * skeleton cannot take up grew by Δt λ/χ per step): completes, and no pore pressure
+   * leaves [−0.1, 1.2] × the 10 kPa load (the exact solution stays within [0, 10 kPa]; the
+   * margin is the lattice's overshoot under the drained top) */
+  snprintf(dir, sizeof dir, "%s/stiffwater", root);
+  CHECK_EQ(run(dir, "../inputs/terzaghi_1d.yaml --set time.step=11.1s"), 0);
+  {
+    snprintf(errp, sizeof errp, "%s/probes.csv", dir);
+    char *csv = slurp(errp, NULL), *save = NULL;
+    double pmin = 0, pmax = 0;
+    int rows = 0;
+    for (char *line = csv ? strtok_r(csv, "\n", &save) : NULL; line; line = strtok_r(NULL, "\n", &save)) {
+      double t, x, y, pw;
+      char name[64];
+      if (sscanf(line, "%lf,%63[^,],%lf,%lf,%lf", &t, name, &x, &y, &pw) != 5) continue;
+      pmin = fmin(pmin, pw), pmax = fmax(pmax, pw), ++rows;
+    }
+    free(csv);
+    printf("stiff water at 11.1 s steps: %d probe rows, p in [%.4g, %.4g] Pa\n", rows, pmin, pmax);
+    CHECK(rows >= 120, "probe rows %d", rows);
+    CHECK(pmin >= -1e3 && pmax <= 1.2e4, "pore pressure left the load's range: [%g, %g] Pa", pmin, pmax);
+  }
   check_finite(dir);
 
   snprintf(cmd, sizeof cmd, "rm -rf '%s'", root);

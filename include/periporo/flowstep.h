@@ -77,8 +77,10 @@ void pp_flowstep_q(void *ctx, pp_idx i, double theta, double *q, double *dq);
 int pp_flowstep_solve(pp_flowstep *f, const double *theta, const double *u, const uint8_t *state,
                       const double *zeta);
 
-/** Coupling `iterated`: the next stage 1 of this step predicts with the inflow of the last
- *  stage 2 instead of Q_n (repeated until p* = p, the scheme is fully implicit). */
+/** Fixed-stress passes: the next stage 1 of this step runs at p* = the last stage 2's p (no
+ *  prediction, no undrained stiffening), and the next stage 2 keeps L (p − p*) (the
+ *  fixed-stress iteration, which converges for every pressure pattern, seen by the skeleton
+ *  or not, to the fully implicit step). */
 void pp_flowstep_iterate(pp_flowstep *f);
 
 /**
@@ -102,8 +104,11 @@ const double *pp_flowstep_saturation(const pp_flowstep *f);
 /** Initial constant stress q_i (before any step): p'_0 − S_r(p_0) p_0 on porous points. */
 void pp_flowstep_initial_q(const pp_flowstep *f, double *q);
 
-/** Largest |p − p*| over porous points of the last step (for the iterated coupling). */
-double pp_flowstep_split_gap(const pp_flowstep *f);
+/**
+ * Largest |p − p*| over porous points of the step (the split's gap: zero once stage 1 ran at
+ * the pressure stage 2 found); dpmax (optional) gets the largest |p − p_n|.
+ */
+double pp_flowstep_split_gap(const pp_flowstep *f, double *dpmax);
 
 pp_flowstep_stats pp_flowstep_get_stats(const pp_flowstep *f);
 
