@@ -24,6 +24,11 @@
 #include "periporo/error.h"
 
 #define MAX_MECHANISMS 10000 /* points held as mechanisms in one factorisation at most */
+#define TIE_STIFFNESS 1e4 /* a tie's largest added diagonal over the largest diagonal of its
+                             rows at creation: stiff enough that the tied displacements spread
+                             by ~1e-6 of the motion, soft enough that the penalty forces
+                             (k u ~ 1e4 × the load) leave the residual test 1e-8 × the load
+                             well above their round-off */
 #define REFRESH_CONTRACTION 0.1 /* refresh: an iteration that cuts the residual by less than
                                    this factor gets a new tangent */
 
@@ -57,6 +62,15 @@ struct pp_newton {
   int nscratch;
   int32_t **pos;
   double **blocks;
+  /* ties (newton.h): NULL / 0 without */
+  int nties;
+  int32_t *tie_of;   /* n × dim: tie of the component, or −1 */
+  double *tie_k;     /* per tie: penalty stiffness per pair (N/m) */
+  double *tie_diag;  /* n × dim: k × partners, the tie's addition to the diagonal */
+  int64_t ntrow;     /* tied point components */
+  int64_t *trow;     /* their index point × dim + component, ascending by tie then point */
+  int64_t *tptr;     /* ntrow + 1 offsets into tpart */
+  pp_idx *tpart;     /* partners: the tie's points in the pattern row (the point excluded) */
 };
 
 void pp_newton_destroy(pp_newton **pn) {
@@ -73,6 +87,12 @@ void pp_newton_destroy(pp_newton **pn) {
   }
   free(nw->pos);
   free(nw->blocks);
+  free(nw->tie_of);
+  free(nw->tie_k);
+  free(nw->tie_diag);
+  free(nw->trow);
+  free(nw->tptr);
+  free(nw->tpart);
   pp_csr_free(&nw->K);
   pp_chol_destroy(&nw->chol);
   free(nw->F);
@@ -139,6 +159,165 @@ static int build_pattern(pp_newton *nw) {
   return 0;
 fail:
   return rc;
+}
+
+static int scratch(pp_newton *nw, int threads);
+
+/* Ties: which tie each point component belongs to, the partners of every tied component
+ * (the tie's points in its pattern row), and the penalty from the tangent's diagonal now. */
+int pp_newton_set_ties(pp_newton *nw, const pp_newton_tie *ties, int nties) {
+  const pp_newton_problem *pr = &nw->prob;
+  const pp_csr *P = pr->pattern;
+  const int dim = nw->dim, d2 = dim * dim;
+  const size_t nd = (size_t)nw->n * (size_t)dim;
+  int rc = 0;
+  PP_CHECK(nw->tie_of == NULL, PP_ERR_INTERNAL, "ties are set once");
+  if (nties <= 0) return 0;
+  nw->nties = nties;
+  PP_TRY(rc, pp_alloc(nd + 1, sizeof(int32_t), (void **)&nw->tie_of, "ties"));
+  PP_TRY(rc, pp_alloc(nd + 1, sizeof(double), (void **)&nw->tie_diag, "ties"));
+  PP_TRY(rc, pp_alloc((size_t)nties + 1, sizeof(double), (void **)&nw->tie_k, "ties"));
+  for (size_t k = 0; k < nd; ++k) nw->tie_of[k] = -1;
+  int64_t nrow = 0;
+  for (int t = 0; t < nties; ++t) {
+    const pp_newton_tie *T = &ties[t];
+    if (T->comp < 0 || T->comp >= dim) PP_FAIL(rc, PP_ERR_INTERNAL, "tie %d: component %d", t, T->comp);
+    for (int64_t q = 0; q < T->npts; ++q) {
+      if (T->pts[q] < 0 || T->pts[q] >= nw->n)
+        PP_FAIL(rc, PP_ERR_INTERNAL, "tie %d: point %lld", t, (long long)T->pts[q]);
+      const size_t k = (size_t)T->pts[q] * (size_t)dim + (size_t)T->comp;
+      if (nw->tie_of[k] >= 0 && nw->tie_of[k] != t)
+        PP_FAIL(rc, PP_ERR_INPUT, "point %lld is in two ties in component %c; merge them",
+                (long long)T->pts[q], "xyz"[T->comp]);
+      if (nw->tie_of[k] < 0) ++nrow;
+      nw->tie_of[k] = t;
+    }
+  }
+  nw->ntrow = nrow;
+  PP_TRY(rc, pp_alloc((size_t)nrow + 1, sizeof(int64_t), (void **)&nw->trow, "ties"));
+  PP_TRY(rc, pp_alloc((size_t)nrow + 1, sizeof(int64_t), (void **)&nw->tptr, "ties"));
+  /* the tied components in index order (deterministic), then their partners */
+  int64_t r = 0, np = 0;
+  for (size_t k = 0; k < nd; ++k)
+    if (nw->tie_of[k] >= 0) nw->trow[r++] = (int64_t)k;
+  nw->tptr[0] = 0;
+  for (int64_t q = 0; q < nrow; ++q) {
+    const pp_idx i = (pp_idx)(nw->trow[q] / dim);
+    const int c = (int)(nw->trow[q] % dim), t = nw->tie_of[nw->trow[q]];
+    for (int64_t e = P->ptr[i]; e < P->ptr[i + 1]; ++e)
+      np += P->col[e] != i && nw->tie_of[(size_t)P->col[e] * dim + c] == t;
+    nw->tptr[q + 1] = np;
+  }
+  PP_TRY(rc, pp_alloc((size_t)np + 1, sizeof(pp_idx), (void **)&nw->tpart, "ties"));
+  for (int64_t q = 0; q < nrow; ++q) {
+    const pp_idx i = (pp_idx)(nw->trow[q] / dim);
+    const int c = (int)(nw->trow[q] % dim), t = nw->tie_of[nw->trow[q]];
+    int64_t at = nw->tptr[q];
+    for (int64_t e = P->ptr[i]; e < P->ptr[i + 1]; ++e)
+      if (P->col[e] != i && nw->tie_of[(size_t)P->col[e] * dim + c] == t) nw->tpart[at++] = P->col[e];
+  }
+  /* the penalty: TIE_STIFFNESS × the largest diagonal of the tie's rows, over the most
+   * partners any of its points has (so no diagonal grows by more than that factor) */
+  double *dmax = NULL;
+  int64_t *degmax = NULL;
+  PP_TRY(rc, pp_alloc((size_t)nties + 1, sizeof(double), (void **)&dmax, "ties"));
+  rc = pp_alloc((size_t)nties + 1, sizeof(int64_t), (void **)&degmax, "ties");
+  if (rc) {
+    free(dmax);
+    goto fail;
+  }
+  for (int t = 0; t < nties; ++t) dmax[t] = 0, degmax[t] = 0;
+  if (nw->ndof > 0 && nrow > 0) {
+    rc = scratch(nw, 1);
+    if (!rc && pr->prepare) pr->prepare(pr->ctx);
+    for (int64_t q = 0; q < nrow && !rc; ++q) {
+      const pp_idx i = (pp_idx)(nw->trow[q] / dim);
+      const int c = (int)(nw->trow[q] % dim), t = nw->tie_of[nw->trow[q]];
+      const int64_t deg = nw->tptr[q + 1] - nw->tptr[q];
+      degmax[t] = deg > degmax[t] ? deg : degmax[t];
+      pr->tangent_row(pr->ctx, i, nw->pos[0], nw->blocks[0]);
+      for (int64_t e = P->ptr[i]; e < P->ptr[i + 1]; ++e)
+        if (P->col[e] == i)
+          dmax[t] = fmax(dmax[t], fabs(nw->blocks[0][(size_t)(e - P->ptr[i]) * d2 + c * dim + c]));
+    }
+  }
+  for (int t = 0; t < nties; ++t)
+    nw->tie_k[t] = degmax[t] > 0 ? TIE_STIFFNESS * dmax[t] / (double)degmax[t] : 0.0;
+  free(dmax);
+  free(degmax);
+  PP_TRY(rc, rc);
+  memset(nw->tie_diag, 0, (nd + 1) * sizeof(double));
+  for (int64_t q = 0; q < nrow; ++q)
+    nw->tie_diag[nw->trow[q]] =
+        nw->tie_k[nw->tie_of[nw->trow[q]]] * (double)(nw->tptr[q + 1] - nw->tptr[q]);
+  pp_newton_invalidate(nw);
+  return 0;
+fail:
+  /* leave the solver without ties (the caller reports the error and destroys it) */
+  free(nw->tie_of), nw->tie_of = NULL;
+  free(nw->tie_k), nw->tie_k = NULL;
+  free(nw->tie_diag), nw->tie_diag = NULL;
+  free(nw->trow), nw->trow = NULL;
+  free(nw->tptr), nw->tptr = NULL;
+  free(nw->tpart), nw->tpart = NULL;
+  nw->nties = 0;
+  nw->ntrow = 0;
+  return rc;
+}
+
+/* F += the tie forces −k Σ_partners (u_i − u_j) (serial: a few dozen rows, fixed order). */
+static void tie_forces(const pp_newton *nw, const double *u, double *F) {
+  const int dim = nw->dim;
+  for (int64_t q = 0; q < nw->ntrow; ++q) {
+    const int64_t k = nw->trow[q];
+    const int c = (int)(k % dim);
+    double s = 0;
+    for (int64_t e = nw->tptr[q]; e < nw->tptr[q + 1]; ++e)
+      s += u[k] - u[(size_t)nw->tpart[e] * dim + c];
+    F[k] -= nw->tie_k[nw->tie_of[k]] * s;
+  }
+}
+
+double pp_newton_tie_stiffness(const pp_newton *nw, int t) {
+  return t >= 0 && t < nw->nties ? nw->tie_k[t] : 0.0;
+}
+
+static pp_idx uf_find(pp_idx *par, pp_idx x) {
+  while (par[x] != x) {
+    par[x] = par[par[x]];
+    x = par[x];
+  }
+  return x;
+}
+
+static int cmp_idx(const void *a, const void *b) {
+  pp_idx x = *(const pp_idx *)a, y = *(const pp_idx *)b;
+  return (x > y) - (x < y);
+}
+
+int64_t pp_newton_tie_pieces(const pp_csr *P, const pp_idx *pts, int64_t npts) {
+  if (npts <= 0) return 0;
+  pp_idx *srt = malloc((size_t)npts * sizeof *srt), *par = malloc((size_t)npts * sizeof *par);
+  if (!srt || !par) {
+    free(srt);
+    free(par);
+    return -1;
+  }
+  memcpy(srt, pts, (size_t)npts * sizeof *srt);
+  qsort(srt, (size_t)npts, sizeof *srt, cmp_idx);
+  for (int64_t a = 0; a < npts; ++a) par[a] = (pp_idx)a;
+  for (int64_t a = 0; a < npts; ++a)
+    for (int64_t e = P->ptr[srt[a]]; e < P->ptr[srt[a] + 1]; ++e) {
+      const pp_idx *hit = bsearch(&P->col[e], srt, (size_t)npts, sizeof *srt, cmp_idx);
+      if (!hit) continue;
+      pp_idx x = uf_find(par, (pp_idx)a), y = uf_find(par, (pp_idx)(hit - srt));
+      if (x != y) par[x > y ? x : y] = x < y ? x : y;
+    }
+  int64_t pieces = 0;
+  for (int64_t a = 0; a < npts; ++a) pieces += uf_find(par, (pp_idx)a) == (pp_idx)a;
+  free(srt);
+  free(par);
+  return pieces;
 }
 
 int pp_newton_create(const pp_newton_problem *prob, const uint8_t *prescribed,
@@ -295,6 +474,9 @@ static int assemble(pp_newton *nw) {
         int32_t r = nw->dof[(size_t)i * dim + a];
         if (r < 0) continue;
         int64_t at = K->ptr[r];
+        /* a tied component: its Laplacian over the pattern's pairs in the same tie */
+        const int32_t ti = nw->tie_of ? nw->tie_of[(size_t)i * dim + a] : -1;
+        const double tk = ti >= 0 ? nw->tie_k[ti] : 0.0;
         for (int64_t e = P->ptr[i]; e < P->ptr[i + 1]; ++e) {
           pp_idx k = P->col[e];
           if (k < i) continue;
@@ -302,6 +484,12 @@ static int assemble(pp_newton *nw) {
           for (int b = 0; b < dim; ++b) {
             if (nw->dof[(size_t)k * dim + b] < 0 || !upper_of(i, a, k, b)) continue;
             double v = B[a * dim + b];
+            if (ti >= 0 && b == a) {
+              if (k == i)
+                v += nw->tie_diag[(size_t)i * dim + a];
+              else if (nw->tie_of[(size_t)k * dim + a] == ti)
+                v -= tk;
+            }
             if (k == i && b == a) {
               if (!nw->held[i] && v > 0) dsum += v, dcnt++;
               if (nw->held[i]) v = v > 0 ? v : dscale;
@@ -423,6 +611,7 @@ int pp_newton_solve(pp_newton *nw, double *u, double fscale) {
   for (int it = 0;; ++it) {
     double t0 = pp_wtime();
     nw->prob.residual(nw->prob.ctx, u, nw->F);
+    if (nw->ntrow) tie_forces(nw, u, nw->F);
     nw->st.t_residual += pp_wtime() - t0;
     /* gather the free residual, its norm and the worst entry */
     double nrm2 = 0, worst = -1, react2 = 0;

@@ -6,6 +6,9 @@
  * `face` and its outer `layers`) plus at least one condition.  Rules enforced here:
  *   - selection: exactly one of box / of; an explicit box must touch the body's bounding box
  *   - displacement and velocity may not prescribe the same component
+ *   - rigid (the points move together in a component) may not be on a prescribed component:
+ *     a prescribed component is already one value for all the points, and the pair would
+ *     fight over it
  *   - pressure excludes evaporation and flux; evaporation excludes flux
  *   - flow conditions need physics.flow, mechanical ones physics.mechanics
  *   - evaporation: flux > 0 and exactly one of suction_limit / relative_humidity; a humidity
@@ -162,6 +165,22 @@ static int read_conditions(pp_scene_ctx *c, const pp_sect *rs, pp_region_def *r)
     r->disp_comp[d] = cd[d];
     r->vel_comp[d] = cv[d];
   }
+  /* rigid: per component, null or false = the points move independently */
+  PP_CALL(g = pp_scene_read_vecb(rs, "rigid", false, r->rigid_comp));
+  for (int d = 0; d < s->dim; ++d)
+    if (r->rigid_comp[d]) r->has |= PP_BC_RIGID;
+  for (int d = 0; d < s->dim; ++d)
+    if (r->rigid_comp[d] && r->comp[d]) {
+      const pp_node *rg = pp_scene_sect_node(rs, "rigid");
+      const pp_node *pr = cd[d] ? pp_scene_sect_node(rs, "displacement")
+                                : pp_scene_sect_node(rs, "velocity");
+      char fix[160];
+      snprintf(fix, sizeof fix,
+               "component %c is prescribed already, so its points move together; write ~ for "
+               "it in one of the two",
+               axis[d]);
+      return contradiction(rs, rg, pr, fix);
+    }
   /* traction: every component given (0 where nothing pulls) */
   PP_CALL(g = pp_scene_read_vec(rs, "traction", false, r->traction, NULL));
   if (g) r->has |= PP_BC_TRACTION;
@@ -182,7 +201,7 @@ static int read_conditions(pp_scene_ctx *c, const pp_sect *rs, pp_region_def *r)
   if (!r->has && !unb)
     return SCENE_ERR(rs->where,
                      "region '%s' has no condition; add displacement, velocity, "
-                     "traction, pressure, evaporation, flux or unbreakable",
+                     "traction, rigid, pressure, evaporation, flux or unbreakable",
                      r->name);
   const pp_node *pr = pp_scene_sect_node(rs, "pressure"),
                 *ev = pp_scene_sect_node(rs, "evaporation"), *fx = pp_scene_sect_node(rs, "flux");
@@ -191,9 +210,9 @@ static int read_conditions(pp_scene_ctx *c, const pp_sect *rs, pp_region_def *r)
   if (ev && fx) return contradiction(rs, ev, fx, "evaporation already prescribes the flux");
   /* conditions of physics that are switched off would be silently ignored: refuse them */
   static const char *const flow_keys[] = {"pressure", "evaporation", "flux"};
-  static const char *const mech_keys[] = {"displacement", "velocity", "traction"};
-  for (int i = 0; i < 3; ++i) {
-    const pp_node *n = pp_scene_sect_node(rs, flow_keys[i]);
+  static const char *const mech_keys[] = {"displacement", "velocity", "traction", "rigid"};
+  for (int i = 0; i < 4; ++i) {
+    const pp_node *n = i < 3 ? pp_scene_sect_node(rs, flow_keys[i]) : NULL;
     if (n && !s->physics.flow)
       return SCENE_ERR(n->key_src,
                        "%s.%s needs physics.flow, which is off; remove it or set "
@@ -289,6 +308,9 @@ int pp_scene_read_time_output(pp_scene_ctx *c, const pp_sect *root) {
   int cp = 0;
   PP_CALL(pp_scene_read_enum(&ss, "coupling", false, &cp));
   s->solver.coupling = (pp_coupling)cp;
+  int fsol = 0; /* newton, picard */
+  PP_CALL(pp_scene_read_enum(&ss, "flow_solver", false, &fsol));
+  s->solver.flow_newton = fsol == 0;
   PP_CALL(pp_scene_read_num(&ss, "tolerance", false, &s->solver.tolerance));
   PP_CALL(pp_scene_read_int(&ss, "max_iterations", false, &s->solver.max_iterations));
   PP_CALL(pp_scene_read_int(&ss, "max_resolves", false, &s->solver.max_resolves));

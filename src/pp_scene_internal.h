@@ -111,7 +111,8 @@ typedef enum {
   PP_K_ENUM, /**< one of `choices` */
   PP_K_VEC,  /**< a list of `dimension` numbers of dimension `dim` */
   PP_K_VECN, /**< as PP_K_VEC, each component may be null (free) */
-  PP_K_LIST  /**< a list of numbers (any length) of dimension `dim` */
+  PP_K_LIST, /**< a list of numbers (any length) of dimension `dim` */
+  PP_K_VECB  /**< a list of `dimension` booleans, each may be null (= false) */
 } pp_key_kind;
 
 /** One key of the scene schema: the single source for checks, defaults and the reference. */
@@ -175,6 +176,8 @@ int pp_scene_read_str(const pp_sect *s, const char *key, bool required, char *ou
 /** A vector of s->dim components; `comp` non-NULL for PP_K_VECN (false = null component). */
 int pp_scene_read_vec(const pp_sect *s, const char *key, bool required, double out[3],
                       bool comp[3]);
+/** A vector of s->dim booleans (null = false). */
+int pp_scene_read_vecb(const pp_sect *s, const char *key, bool required, bool out[3]);
 /** One number node against the definition `d`; `path` names it in messages. */
 int pp_scene_read_num_node(const pp_node *n, const pp_key_def *d, const char *path, double *out);
 

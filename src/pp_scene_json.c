@@ -214,6 +214,11 @@ static void put_region(sbuf *b, const pp_scene *s, const pp_region_def *r) {
     put(b, ",");
     put_vec(b, "velocity", r->vel, s->dim, r->vel_comp);
   }
+  if (r->has & PP_BC_RIGID) {
+    put(b, ",\"rigid\":[");
+    for (int d = 0; d < s->dim; ++d) put(b, "%s%s", d ? "," : "", tf(r->rigid_comp[d]));
+    put(b, "]");
+  }
   /* the remaining conditions, each only when the region has it */
   if (r->has & PP_BC_TRACTION) {
     put(b, ",");
@@ -299,9 +304,9 @@ char *pp_scene_to_json(const pp_scene *s) {
   put_num(&b, "pressure_change", s->time.pressure_change);
   put(&b, ",\"bonds_per_step\":%d,", s->time.bonds_per_step);
   put_num(&b, "approach", s->time.approach);
-  put(&b, "},\"solver\":{\"coupling\":\"%s\",\"tolerance\":%.17g,\"max_iterations\":%d,"
+  put(&b, "},\"solver\":{\"coupling\":\"%s\",\"flow_solver\":\"%s\",\"tolerance\":%.17g,\"max_iterations\":%d,"
           "\"max_resolves\":%d,\"max_cuts\":%d,\"reuse_factor\":%s,\"pcg_max_iterations\":%d}",
-      coupling[s->solver.coupling], s->solver.tolerance, s->solver.max_iterations,
+      coupling[s->solver.coupling], s->solver.flow_newton ? "newton" : "picard", s->solver.tolerance, s->solver.max_iterations,
       s->solver.max_resolves, s->solver.max_cuts, s->solver.reuse_factor ? "true" : "false",
       s->solver.pcg_max_iterations);
   /* output: times resolved (default [time.end]), directory resolved (default results/<name>) */

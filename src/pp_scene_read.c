@@ -295,3 +295,33 @@ int pp_scene_read_vec(const pp_sect *s, const char *key, bool required, double o
   }
   return 1;
 }
+
+/* Booleans per component, null = false (e.g. `rigid: [~, true]`). */
+int pp_scene_read_vecb(const pp_sect *s, const char *key, bool required, bool out[3]) {
+  const pp_node *n;
+  const pp_key_def *d;
+  out[0] = out[1] = out[2] = false;
+  int rc = lookup(s, key, required, &n, &d);
+  if (rc <= 0) return rc;
+  char path[PP_SCENE_PATH_MAX], ex[96], e[PP_ECHO_MAX];
+  pp_scene_sect_key_path(s, key, path, sizeof path);
+  pp_scene_key_example(d, s->dim, ex, sizeof ex);
+  if (n->kind != PP_NODE_SEQ)
+    return SCENE_ERR(n->src, "%s must be a list of %d components; write e.g. %s", path, s->dim, ex);
+  if (n->n != s->dim)
+    return SCENE_ERR(n->src,
+                     "%s has %d component%s but the scene is %dD; write %d components, "
+                     "e.g. %s",
+                     path, n->n, n->n == 1 ? "" : "s", s->dim, s->dim, ex);
+  int i = 0;
+  for (const pp_node *c = n->first; c; c = c->next, ++i) {
+    if (pp_scene_node_is_null(c)) continue;
+    const char *t = c->text;
+    if (!strcmp(t, "true") || !strcmp(t, "True") || !strcmp(t, "TRUE"))
+      out[i] = true;
+    else if (strcmp(t, "false") && strcmp(t, "False") && strcmp(t, "FALSE"))
+      return SCENE_ERR(c->src, "%s[%d] = '%s' is not a boolean; write true, false or ~, e.g. %s",
+                       path, i, pp_scene_echo(t, e), ex);
+  }
+  return 1;
+}

@@ -182,6 +182,10 @@ static const pp_key_def keys[] = {
      .meaning = "prescribed velocity per component (null: free)"},
     {.path = "boundary.*.traction", .kind = PP_K_VEC, D_PRES, .def = "-",
      .meaning = "applied traction on the face area"},
+    {.path = "boundary.*.rigid", .kind = PP_K_VECB, .def = "-",
+     .meaning = "true: the region's points move together in that component (one unknown "
+                "displacement; with traction, a force-controlled rigid frictionless plate); not "
+                "on a component the region prescribes"},
     {.path = "boundary.*.pressure", .kind = PP_K_NUM, D_PRES, .def = "-",
      .meaning = "prescribed pore-water pressure"},
     {.path = "boundary.*.evaporation", .kind = PP_K_MAP, .def = "-",
@@ -223,6 +227,9 @@ static const pp_key_def keys[] = {
     {.path = "solver", .kind = PP_K_MAP, .def = "-", .meaning = "solution strategy"},
     {.path = "solver.coupling", .kind = PP_K_ENUM, .choices = "fixed_stress,paper,iterated",
      .def = "fixed_stress", .meaning = "splitting of mechanics and flow"},
+    {.path = "solver.flow_solver", .kind = PP_K_ENUM, .choices = "newton,picard", .def = "newton",
+     .meaning = "flow stage: Newton (GMRES on the full Jacobian, preconditioned by the Picard "
+                "matrix's factor) or modified Picard"},
     {.path = "solver.tolerance", .kind = PP_K_NUM, D_NONE, OPEN01, DEF(1e-8), .def = "1e-8",
      .meaning = "Newton: residual norm relative to the first residual of the step"},
     {.path = "solver.max_iterations", .kind = PP_K_INT, .lo_kind = '[', .lo = 1, DEF(20),
@@ -386,6 +393,9 @@ void pp_scene_key_example(const pp_key_def *d, int dim, char *buf, size_t len) {
         snprintf(buf, len, "[0%s, 0%s, 0%s]", unit, unit, unit);
       return;
     }
+    case PP_K_VECB:
+      snprintf(buf, len, dim == 2 ? "[~, true]" : "[~, ~, true]");
+      return;
     case PP_K_MAP:
     case PP_K_COLL:
       snprintf(buf, len, "{...}");
@@ -429,6 +439,7 @@ static const char *want_word(const pp_key_def *d) {
       return "a map of named entries";
     case PP_K_VEC:
     case PP_K_VECN:
+    case PP_K_VECB:
     case PP_K_LIST:
       return "a list";
     default:
@@ -470,6 +481,7 @@ static int check_node(const pp_node *n, const pp_key_def *d, const char *path) {
       break;
     case PP_K_VEC:
     case PP_K_VECN:
+    case PP_K_VECB:
       ok = n->kind == PP_NODE_SEQ;
       break;
     case PP_K_LIST:
@@ -597,6 +609,9 @@ static void build_reference(void) {
       case PP_K_LIST:
         snprintf(type, sizeof type, "list of %s (%s)", dn, si);
         break;
+      case PP_K_VECB:
+        snprintf(type, sizeof type, "vector of bool, null = false");
+        break;
     }
     /* "allowed": choices, booleans, vector length, or the numeric range */
     allowed[0] = '\0';
@@ -611,7 +626,7 @@ static void build_reference(void) {
       allowed[o] = '\0';
     } else if (d->kind == PP_K_BOOL) {
       snprintf(allowed, sizeof allowed, "true, false");
-    } else if (d->kind == PP_K_VEC || d->kind == PP_K_VECN) {
+    } else if (d->kind == PP_K_VEC || d->kind == PP_K_VECN || d->kind == PP_K_VECB) {
       snprintf(allowed, sizeof allowed, "`dimension` components");
     } else {
       pp_scene_key_range(d, allowed, sizeof allowed);

@@ -27,6 +27,8 @@
 
 #define MAXD 3
 
+static void keep_free(pp_solid *s);
+
 void pp_solid_destroy(pp_solid **ps) {
   if (!ps || !*ps) return;
   pp_solid *s = *ps;
@@ -41,6 +43,7 @@ void pp_solid_destroy(pp_solid **ps) {
   free(s->kfac);
   free(s->G);
   free(s->state);
+  keep_free(s);
   free(s);
   *ps = NULL;
 }
@@ -128,6 +131,28 @@ int pp_solid_scale_moduli(pp_solid *s, const double *f) {
   return 0;
 }
 
+/* The kernels take `keep` from cw != NULL, so the four arrays exist together or not at all. */
+static void keep_free(pp_solid *s) {
+  free(s->p0), free(s->cw), free(s->dcw), free(s->Gb);
+  s->p0 = s->cw = s->dcw = s->Gb = NULL;
+}
+
+int pp_solid_keep_fluid_force(pp_solid *s, const double *p0) {
+  if (!s->state) return 0; /* nothing can break: `keep` and `drop` are the same physics */
+  int rc = 0;
+  const size_t cap = (size_t)s->p->cap;
+  keep_free(s);
+  PP_TRY(rc, pp_alloc(cap, sizeof(double), (void **)&s->p0, "initial effective stress"));
+  PP_TRY(rc, pp_alloc(cap, sizeof(double), (void **)&s->cw, "broken-bond fluid force"));
+  PP_TRY(rc, pp_alloc(cap, sizeof(double), (void **)&s->dcw, "broken-bond fluid force"));
+  PP_TRY(rc, pp_alloc(cap * (size_t)s->dim, sizeof(double), (void **)&s->Gb, "broken-bond vectors"));
+  for (pp_idx i = 0; i < s->n; ++i) s->p0[i] = p0 ? p0[i] : 0.0;
+  return 0;
+fail:
+  keep_free(s);
+  return rc;
+}
+
 void pp_solid_set_q(pp_solid *s, const double *q) {
   const pp_idx n = s->n;
   const int dim = s->dim;
@@ -138,11 +163,27 @@ void pp_solid_set_q(pp_solid *s, const double *q) {
   }
 }
 
+/* `broken_bond_fluid_force: keep` (MODEL.md "Pore fluid force (effective force principle)"):
+ * the total force state is t_ij = t'_ij − S_r,i t_w,ij with t_w,ij = ω (d p_i / m_i) x.  The
+ * option keeps the capillary part on broken bonds (the paper's "a broken bond still transmits
+ * the fluid force"), so there
+ *   t_ij = −S_r,i (d p_i / m_i) x = cw_i x,   cw_i = d (q_i − p'_0,i) / m_i,
+ * because q_i = p'_0 − S_r,i p_i splits into the initial effective stress p'_0, carried by
+ * the skeleton's intact bonds only (it is part of t'), and the capillary term −S_r,i p_i.
+ * m_i is the fixed reference weighted volume (broken bonds stay in it), and a broken bond
+ * adds (t_ij + t_ji) ξ/x β V_j = (cw_i + cw_j) β V_j ξ to f_i.  Pre-crack bonds are never
+ * formed, so they carry nothing under either option.  Called right after q_i is final. */
+static inline void keep_coef(pp_solid *s, pp_idx i, int dim) {
+  s->cw[i] = s->m[i] > 0 ? dim * (s->q[i] - s->p0[i]) / s->m[i] : 0.0;
+}
+
 /* Lattice fast path (length classes, 3D): per-class tables replace the per-bond branches,
- * a broken bond contributes with weight 0 instead of a branch.  `has_state` is a constant
- * at each call, so the compiler specialises the loops. */
+ * a broken bond contributes with weight 0 instead of a branch (under `keep`, its capillary
+ * force instead).  `has_state` and `keep` are constants at each call, so the compiler
+ * specialises the loops and `drop` runs the same code as before the option existed. */
 static inline __attribute__((always_inline)) void force3_lattice(pp_solid *s, const double *u,
-                                                                 double *f, const int has_state) {
+                                                                 double *f, const int has_state,
+                                                                 const int keep) {
   const pp_bonds *b = s->b;
   const pp_points *p = s->p;
   const pp_idx n = s->n;
@@ -151,7 +192,7 @@ static inline __attribute__((always_inline)) void force3_lattice(pp_solid *s, co
   double vf[PP_MAX_CLASS], vfx2[PP_MAX_CLASS];
   for (int c = 0; c < PP_MAX_CLASS; ++c) vf[c] = b->cls_vfrac[c], vfx2[c] = b->cls_vfrac[c] * s->inv_x2[c];
   /* ---- pass 1: dilatation */
-#pragma omp parallel for default(none) shared(s, b, u, n, X, Y, Z, V, cls, st, vf, has_state) \
+#pragma omp parallel for default(none) shared(s, b, u, n, X, Y, Z, V, cls, st, vf, has_state, keep) \
     schedule(static)
   for (pp_idx i = 0; i < n; ++i) {
     double acc = 0;
@@ -174,16 +215,19 @@ static inline __attribute__((always_inline)) void force3_lattice(pp_solid *s, co
       s->q[i] = q;
       s->c[i] = q * inv;
       s->dsdt[i] = s->a[i] + dq * inv;
+      if (keep) s->dcw[i] = dq * inv; /* p'_0 is constant: ∂w/∂θ = ∂q/∂θ */
     }
     s->s[i] = s->a[i] * th + s->c[i];
+    if (keep) keep_coef(s, i, 3);
   }
   /* ---- pass 2: force density */
-  const double *S = s->s, *B = s->bcoef;
-#pragma omp parallel for default(none) shared(b, u, f, n, X, Y, Z, V, cls, st, vf, vfx2, S, B, has_state) \
-    schedule(static)
+  const double *S = s->s, *B = s->bcoef, *CW = s->cw;
+#pragma omp parallel for default(none) \
+    shared(b, u, f, n, X, Y, Z, V, cls, st, vf, vfx2, S, B, CW, has_state, keep) schedule(static)
   for (pp_idx i = 0; i < n; ++i) {
     double fx = 0, fy = 0, fz = 0;
     const double xi = X[i], yi = Y[i], zi = Z[i], si = S[i], bi = B[i];
+    const double cwi = keep ? CW[i] : 0.0;
     const double ux = u[3 * (size_t)i], uy = u[3 * (size_t)i + 1], uz = u[3 * (size_t)i + 2];
     for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
       const pp_idx j = b->j[k];
@@ -192,7 +236,11 @@ static inline __attribute__((always_inline)) void force3_lattice(pp_solid *s, co
                          ez * (u[3 * (size_t)j + 2] - uz);
       const int c = cls[k];
       double coef = V[j] * (vf[c] * (si + S[j]) + vfx2[c] * (bi + B[j]) * dot);
-      if (has_state) coef *= (double)(1 - (st[k] & PP_BOND_BROKEN));
+      if (keep) { /* a broken bond keeps t_ij + t_ji = (cw_i + cw_j) x (see keep_coef) */
+        if (st[k] & PP_BOND_BROKEN) coef = V[j] * vf[c] * (cwi + CW[j]);
+      } else if (has_state) {
+        coef *= (double)(1 - (st[k] & PP_BOND_BROKEN));
+      }
       fx += coef * ex;
       fy += coef * ey;
       fz += coef * ez;
@@ -203,19 +251,16 @@ static inline __attribute__((always_inline)) void force3_lattice(pp_solid *s, co
   }
 }
 
-void pp_solid_force(pp_solid *s, const double *u, double *f) {
-  if (s->dim == 3 && s->b->cls) { /* the common case: a 3D lattice */
-    if (s->state) force3_lattice(s, u, f, 1);
-    else force3_lattice(s, u, f, 0);
-    return;
-  }
+/* Any cloud, 2D or 3D; `keep` is a constant at each call (specialised like the lattice path). */
+static inline __attribute__((always_inline)) void force_generic(pp_solid *s, const double *u,
+                                                                double *f, const int keep) {
   const pp_bonds *b = s->b;
   const pp_points *p = s->p;
   const pp_idx n = s->n;
   const int dim = s->dim;
   const double *X = p->x[0], *Y = p->x[1], *Z = dim == 3 ? p->x[2] : NULL;
   /* ---- pass 1: dilatation */
-#pragma omp parallel for default(none) shared(s, b, p, u, n, dim, X, Y, Z) schedule(static)
+#pragma omp parallel for default(none) shared(s, b, p, u, n, dim, X, Y, Z, keep) schedule(static)
   for (pp_idx i = 0; i < n; ++i) {
     double acc = 0;
     for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
@@ -232,16 +277,27 @@ void pp_solid_force(pp_solid *s, const double *u, double *f) {
       s->q[i] = q;
       s->c[i] = q * inv;
       s->dsdt[i] = s->a[i] + dq * inv;
+      if (keep) s->dcw[i] = dq * inv; /* p'_0 is constant: ∂w/∂θ = ∂q/∂θ */
     }
     s->s[i] = s->a[i] * th + s->c[i];
+    if (keep) keep_coef(s, i, dim);
   }
   /* ---- pass 2: force density */
-#pragma omp parallel for default(none) shared(s, b, p, u, f, n, dim, X, Y, Z) schedule(static)
+#pragma omp parallel for default(none) shared(s, b, p, u, f, n, dim, X, Y, Z, keep) schedule(static)
   for (pp_idx i = 0; i < n; ++i) {
     double fx = 0, fy = 0, fz = 0;
     const double si = s->s[i], bi = s->bcoef[i];
     for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
-      if (!intact(s, k)) continue;
+      if (!intact(s, k)) {
+        if (keep) { /* (cw_i + cw_j) β V_j ξ, see keep_coef */
+          const pp_idx j = b->j[k];
+          const double coef = pp_bond_vfrac(b, k) * p->vol[j] * (s->cw[i] + s->cw[j]);
+          fx += coef * (X[j] - X[i]);
+          fy += coef * (Y[j] - Y[i]);
+          if (Z) fz += coef * (Z[j] - Z[i]);
+        }
+        continue;
+      }
       const pp_idx j = b->j[k];
       const double ex = X[j] - X[i], ey = Y[j] - Y[i], ez = Z ? Z[j] - Z[i] : 0.0;
       const double dot = bond_dot(X, Y, Z, u, i, j, dim);
@@ -255,6 +311,18 @@ void pp_solid_force(pp_solid *s, const double *u, double *f) {
     f[(size_t)i * dim + 1] = fy;
     if (Z) f[(size_t)i * 3 + 2] = fz;
   }
+}
+
+void pp_solid_force(pp_solid *s, const double *u, double *f) {
+  const int keep = s->cw != NULL; /* set only with breakage state */
+  if (s->dim == 3 && s->b->cls) { /* the common case: a 3D lattice */
+    if (keep) force3_lattice(s, u, f, 1, 1);
+    else if (s->state) force3_lattice(s, u, f, 1, 0);
+    else force3_lattice(s, u, f, 0, 0);
+    return;
+  }
+  if (keep) force_generic(s, u, f, 1);
+  else force_generic(s, u, f, 0);
 }
 
 /* The oracle's bond geometry from its definition: ξ, x = |ξ| and the extension e = M0·η. */
@@ -288,11 +356,19 @@ void pp_solid_force_ref(const pp_solid *s, const double *u, double *f, double *t
   for (pp_idx i = 0; i < s->n; ++i) {
     double acc[MAXD] = {0, 0, 0};
     for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
-      if (s->state && (s->state[k] & PP_BOND_BROKEN)) continue;
+      const int broken = s->state && (s->state[k] & PP_BOND_BROKEN);
+      if (broken && !s->p0) continue; /* `drop`: no force at all */
       pp_idx j = b->j[k];
       double xi[MAXD], x;
       const double e = ref_extension(p, u, i, j, xi, &x);
       double tij = 0, tji = 0;
+      if (broken) { /* `keep`: t_ij = −S_r,i (d p_i / m_i) x with −S_r,i p_i = q_i − p'_0,i */
+        if (s->m[i] > 0) tij = dim * (s->q[i] - s->p0[i]) / s->m[i] * x;
+        if (s->m[j] > 0) tji = dim * (s->q[j] - s->p0[j]) / s->m[j] * x;
+        for (int d = 0; d < dim; ++d)
+          acc[d] += (tij + tji) * xi[d] / x * pp_bond_vfrac(b, k) * p->vol[j];
+        continue;
+      }
       const double fi = s->kfac ? s->kfac[i] : 1.0, fj = s->kfac ? s->kfac[j] : 1.0;
       if (s->m[i] > 0)
         tij = fi * (dim * s->kappa * theta[i] / s->m[i] * x +
@@ -386,14 +462,23 @@ void pp_solid_prepare_tangent(pp_solid *s) {
   const int dim = s->dim;
 #pragma omp parallel for default(none) shared(s, b, p, n, dim) schedule(static)
   for (pp_idx i = 0; i < n; ++i) {
-    double g[MAXD] = {0, 0, 0};
+    double g[MAXD] = {0, 0, 0}, gb[MAXD] = {0, 0, 0};
     for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
-      if (!intact(s, k)) continue;
+      if (!intact(s, k)) {
+        if (s->Gb) { /* `keep`: the broken bonds' own vector, for the tangent */
+          pp_idx j = b->j[k];
+          double w = pp_bond_vfrac(b, k) * p->vol[j];
+          for (int d = 0; d < dim; ++d) gb[d] += w * (p->x[d][j] - p->x[d][i]);
+        }
+        continue;
+      }
       pp_idx j = b->j[k];
       double w = pp_bond_vfrac(b, k) * p->vol[j];
       for (int d = 0; d < dim; ++d) g[d] += w * (p->x[d][j] - p->x[d][i]);
     }
     for (int d = 0; d < dim; ++d) s->G[(size_t)i * dim + d] = g[d];
+    if (s->Gb)
+      for (int d = 0; d < dim; ++d) s->Gb[(size_t)i * dim + d] = gb[d];
   }
 }
 
@@ -429,16 +514,28 @@ void pp_solid_tangent_row(const pp_solid *s, const pp_csr *pat, pp_idx i, int up
     add_outer(blocks, pos, i, dim, c, xi, xi);
   }
 
+  /* `keep` with the predictor hook: the broken bonds' capillary force F^w_i =
+   * V_i Σ_broken β V_j (cw_i + cw_j) ξ_ij depends on u through cw_l(θ_l), ∂cw_l/∂θ_l = dcw_l:
+   *   K^w_ik = −Σ_l dcw_l H_l[i] ⊗ ∂θ_l/∂u_k,  H_i[i] = V_i Gb_i,  H_l[i] = V_i β V_l ξ_il
+   * (l a broken partner of i), while θ_l runs over intact bonds: K^w is not symmetric.  A
+   * full row is exact; an upper row takes half of it here and half of its transpose below. */
+  const int kw = s->dcw != NULL;
+  const double sw = upper ? 0.5 : 1.0;
+
   /* ---- dilatation term: K_ik −= Σ_l h_il ⊗ ∂θ_l/∂u_k */
   for (int64_t kk = b->ptr[i] - 1; kk < b->ptr[i + 1]; ++kk) {
     pp_idx l;
     if (kk < b->ptr[i]) { /* l = i: h_ii = V_i ∂s_i/∂θ_i G_i */
       l = i;
       for (int d = 0; d < dim; ++d) h[d] = Vi * s->dsdt[i] * s->G[(size_t)i * dim + d];
+      if (kw)
+        for (int d = 0; d < dim; ++d) h[d] += sw * Vi * s->dcw[i] * s->Gb[(size_t)i * dim + d];
     } else {
-      if (!intact(s, kk)) continue;
       l = b->j[kk];
-      double w = Vi * pp_bond_vfrac(b, kk) * p->vol[l] * s->dsdt[l];
+      double w;
+      if (intact(s, kk)) w = Vi * pp_bond_vfrac(b, kk) * p->vol[l] * s->dsdt[l];
+      else if (kw && s->dcw[l] != 0) w = sw * Vi * pp_bond_vfrac(b, kk) * p->vol[l] * s->dcw[l];
+      else continue;
       for (int d = 0; d < dim; ++d) h[d] = w * (p->x[d][l] - p->x[d][i]);
     }
     if (s->m[l] <= 0) continue;
@@ -455,6 +552,36 @@ void pp_solid_tangent_row(const pp_solid *s, const pp_csr *pat, pp_idx i, int up
       add_outer(blocks, pos, k, dim, -1.0, h, g);
     }
   }
+
+  /* ---- `keep`, upper rows: the other half, (K^w)ᵀ_ik = −Σ_l dcw_l ∂θ_l/∂u_i ⊗ H_l[k] over
+   * l ∈ {i} ∪ intact partners of i (where ∂θ_l/∂u_i ≠ 0) and k ∈ {l} ∪ broken partners of l */
+  if (kw && upper)
+    for (int64_t kk = b->ptr[i] - 1; kk < b->ptr[i + 1]; ++kk) {
+      pp_idx l;
+      double dl[MAXD], hk[MAXD];
+      if (kk < b->ptr[i]) { /* ∂θ_i/∂u_i = −(d/m_i) G_i */
+        l = i;
+        if (s->m[i] <= 0 || s->dcw[i] == 0) continue;
+        for (int d = 0; d < dim; ++d) dl[d] = -dim / s->m[i] * s->G[(size_t)i * dim + d];
+      } else { /* ∂θ_l/∂u_i = (d/m_l) β V_i ξ_li */
+        if (!intact(s, kk)) continue;
+        l = b->j[kk];
+        if (s->m[l] <= 0 || s->dcw[l] == 0) continue;
+        const double w = dim / s->m[l] * pp_bond_vfrac(b, kk) * Vi;
+        for (int d = 0; d < dim; ++d) dl[d] = w * (p->x[d][i] - p->x[d][l]);
+      }
+      const double c = -0.5 * s->dcw[l], Vl = p->vol[l];
+      for (int d = 0; d < dim; ++d) hk[d] = Vl * s->Gb[(size_t)l * dim + d]; /* H_l[l] */
+      add_outer(blocks, pos, l, dim, c, dl, hk);
+      for (int64_t q = b->ptr[l]; q < b->ptr[l + 1]; ++q) {
+        if (intact(s, q)) continue;
+        pp_idx k = b->j[q];
+        if (pos[k] < 0) continue;
+        const double w = p->vol[k] * pp_bond_vfrac(b, q) * Vl; /* H_l[k] = V_k β V_l ξ_kl */
+        for (int d = 0; d < dim; ++d) hk[d] = w * (p->x[d][l] - p->x[d][k]);
+        add_outer(blocks, pos, k, dim, c, dl, hk);
+      }
+    }
   for (int64_t e = r0; e < r1; ++e) pos[pat->col[e]] = -1;
 }
 

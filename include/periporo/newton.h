@@ -19,6 +19,18 @@
  * preconditioner (`reuse`): when CG converges within `pcg_maxit` iterations no new
  * factorisation is done; otherwise the matrix is factorised again.
  *
+ * Ties (rigid plates).  A tie makes one component of a set of points move as one: the
+ * residual gains the forces of the penalty energy (k/2) Σ (u_i,c − u_j,c)² over the pairs of
+ * tied points that the pattern already couples (points within two bond steps), and the
+ * tangent its Laplacian k (deg_i on the diagonal, −k off it).  The pairs are those of the
+ * pattern, so a tie adds no nonzero to the matrix (the predicted pattern stays exact); the
+ * pairs must connect the tie's points (pp_newton_tie_pieces).  k is TIE_STIFFNESS / deg_max
+ * times the largest diagonal of the tie's rows of the tangent when the ties are set (the caller's state
+ * then: the skeleton), so the penalty is fixed for the solver's life — the same in a
+ * restarted run — and the spread of the tied displacements is the plate force's uneven part
+ * over k: ~1e-6 of the plate's motion in the Mandel scene (tests/t507).  Combined with a load
+ * on the points it is a force-controlled rigid frictionless plate.
+ *
  * Convergence: ‖F_free‖₂ ≤ rtol · max(‖F_free‖₂ at the first iteration, ‖F_prescribed‖₂ at
  * the first iteration (the reactions: the force level of the state), fscale) + atol.  The
  * reactions matter when a good predictor leaves a first residual near round-off: the test
@@ -39,6 +51,13 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+/** Component `comp` of the points `pts` moves as one (a rigid plate in that direction). */
+typedef struct {
+  int comp;
+  int64_t npts;
+  const pp_idx *pts; /**< copied by pp_newton_set_ties */
+} pp_newton_tie;
 
 typedef struct {
   void *ctx;
@@ -122,6 +141,23 @@ void pp_newton_reset(pp_newton *nw);
 
 /** The solver's state for a checkpoint (held bits, statistics); returns the part count. */
 int pp_newton_state(pp_newton *nw, pp_state_part *parts);
+
+/**
+ * Tie point components (at most once, right after pp_newton_create; a point component belongs
+ * to at most one tie).  Calls the problem's prepare and tangent_row on the tied points to fix
+ * the penalty (see "Ties" above), so the caller's state must be the one to scale it by.
+ * @return 0; PP_ERR_INPUT if a component is in two ties; PP_ERR_NOMEM
+ */
+int pp_newton_set_ties(pp_newton *nw, const pp_newton_tie *ties, int nties);
+
+/**
+ * Pieces into which the pattern's couplings split the points `pts` (1: a tie over them is
+ * rigid; more: the pieces would move apart), or −1 when out of memory.
+ */
+int64_t pp_newton_tie_pieces(const pp_csr *pattern, const pp_idx *pts, int64_t npts);
+
+/** The penalty stiffness of tie t (N/m, per pair), fixed at creation. */
+double pp_newton_tie_stiffness(const pp_newton *nw, int t);
 
 /** Number of free (non-prescribed) DOFs, held ones included. */
 int64_t pp_newton_ndof(const pp_newton *nw);

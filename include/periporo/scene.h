@@ -67,7 +67,8 @@ enum {
   PP_BC_TRACTION = 1u << 2,     /**< applied traction, Pa, on the region's face area */
   PP_BC_PRESSURE = 1u << 3,     /**< prescribed pore-water pressure, Pa */
   PP_BC_EVAPORATION = 1u << 4,  /**< evaporation flux switching to a held suction limit */
-  PP_BC_FLUX = 1u << 5          /**< prescribed inflow flux, m/s (negative = outflow) */
+  PP_BC_FLUX = 1u << 5,         /**< prescribed inflow flux, m/s (negative = outflow) */
+  PP_BC_RIGID = 1u << 6         /**< the points move as one in some components (rigid plate) */
 };
 
 /**
@@ -86,6 +87,9 @@ typedef struct {
   bool comp[3];          /**< displacement/velocity: which components are prescribed */
   bool disp_comp[3];     /**< components prescribed by displacement (null = free) */
   bool vel_comp[3];      /**< components prescribed by velocity; never overlaps disp_comp */
+  bool rigid_comp[3];    /**< components in which all the region's points move together (one
+                              unknown displacement; with `traction`, a force-controlled rigid
+                              frictionless plate); never overlaps comp */
   double disp[3];        /**< m */
   double vel[3];         /**< m/s */
   double traction[3];    /**< Pa */
@@ -179,6 +183,7 @@ typedef struct pp_scene {
 
   struct {
     pp_coupling coupling;   /**< default fixed_stress */
+    bool flow_newton;       /**< flow stage by Newton–Krylov (default) instead of modified Picard */
     double tolerance;       /**< Newton relative residual tolerance, default 1e-8 */
     int max_iterations;     /**< Newton iterations per solve, default 20 */
     int max_resolves;       /**< re-solves after breakage per step, default 50 */

@@ -17,6 +17,16 @@
  * Forces.  The kernels return the force density f_i (N/m³).  The mechanics residual is the
  * point force F_i = V_i (f_i + b_i) (N); its tangent K = −∂F/∂u is symmetric.
  *
+ * Broken bonds (MODEL.md "Pore fluid force", "Bond breakage").  By default (`drop`) a broken
+ * bond carries no force at all: ω = 0 multiplies t' and the capillary state t_w alike.  With
+ * `broken_bond_fluid_force: keep` (pp_solid_keep_fluid_force) a broken bond keeps its
+ * capillary part only:
+ *   t_ij = −S_r,i t_w,ij = −S_r,i (d p_i / m_i) x = (d w_i / m_i) x,   w_i = q_i − p'_0,i,
+ * the effective part t' (elastic and initial effective stress p'_0) being gone; m_i stays the
+ * reference weighted volume.  θ still runs over intact bonds only.  w_i depends on u through
+ * θ_i when the predictor hook is set (∂w_i/∂θ_i = ∂q_i/∂θ_i = g_i), which makes the exact
+ * tangent unsymmetric (see pp_solid_tangent_row).
+ *
  * Breakage.  Stretch s = ξ·η / x²; with the `total` measure the criterion reads
  * s − s_h ≥ s_cr, s_h = −(q_i + q_j) / (2 d κ) (MODEL.md); `kinematic` uses s.  Breaking is
  * irreversible and symmetric (both directions of a pair at once).
@@ -68,6 +78,11 @@ typedef struct {
    *  every point right after its dilatation; then c_i and ∂s_i/∂θ_i follow.  NULL: q fixed. */
   void (*qhook)(void *ctx, pp_idx i, double theta, double *q, double *dq);
   void *qctx;
+  /* `broken_bond_fluid_force: keep` only (all NULL otherwise: `drop` costs nothing) */
+  double *p0;  /**< p'_0,i: the effective part of q_i, which broken bonds lose (Pa) */
+  double *cw;  /**< d (q_i − p'_0,i) / m_i of the last pp_solid_force call */
+  double *dcw; /**< ∂cw_i/∂θ_i = d g_i / m_i (0 without the hook) */
+  double *Gb;  /**< Gb_i = Σ_broken β V_j ξ_ij (n × dim), refreshed by pp_solid_prepare_tangent */
 } pp_solid;
 
 /**
@@ -95,6 +110,15 @@ static inline double pp_solid_kappa(const pp_solid *s, pp_idx i) {
 /** Set q_i (Pa) for every point (NULL: all zero) and refresh c_i. */
 void pp_solid_set_q(pp_solid *s, const double *q);
 
+/**
+ * `broken_bond_fluid_force: keep`: broken bonds keep the capillary force −S_r,i t_w,ij.
+ * @param[in] p0  per point p'_0,i (Pa), the part of q_i that is initial effective stress
+ *                (the scene's p'_0 on porous points, 0 elsewhere); NULL: all 0
+ * Call after pp_solid_create; without breakage state (no fracture) it does nothing.
+ * @return 0, PP_ERR_NOMEM
+ */
+int pp_solid_keep_fluid_force(pp_solid *s, const double *p0);
+
 /** θ and the force density f (n × dim, point-major f[i*dim + d]) of displacements u (same layout). */
 void pp_solid_force(pp_solid *s, const double *u, double *f);
 /** Serial oracle of pp_solid_force: t_ij and t_ji bond by bond. */
@@ -114,6 +138,11 @@ void pp_solid_prepare_tangent(pp_solid *s);
  * ∂(−F_i,a)/∂u_k,b for the k-th entry of row i of `pattern`.  `pos` is a caller-owned
  * scratch of n ints, all −1 on entry and on return.
  * Only columns k ≥ i are filled when `upper` is set (the others are left zero).
+ * With `keep` and the predictor hook the exact K has an unsymmetric part (the capillary
+ * force of broken bonds depends on θ, which does not see them): a full row (`upper` = 0)
+ * is the exact −∂F/∂u; `upper` rows are those of the symmetric part (K + Kᵀ)/2, which is
+ * all a Cholesky-based Newton can use (the antisymmetric rest slows it to linear
+ * convergence, at a rate of its size against K).
  */
 void pp_solid_tangent_row(const pp_solid *s, const pp_csr *pattern, pp_idx i, int upper,
                           int32_t *pos, double *blocks);
