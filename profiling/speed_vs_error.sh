@@ -15,8 +15,11 @@
 #    time.bonds_per_step), each against the same reference.
 #  - tolerance: the wing crack at 3 mm and 10 s steps with the Newton tolerance 1e-4 … 1e-10,
 #    against 1e-12 at the same step (the solver's share of the error).
-# Not here yet: saturated consolidation against the analytic solution (the default coupling
-# is unstable there, README "Status") and the 3D bar (its scene is not calibrated).
+#  - terzaghi: saturated consolidation, time.step 111 s … 0.1 s, default coupling and
+#    `paper` beside it; error = largest |p − p_exact| over the probe line at T = 0.5
+#    (t = 111 s) relative to the 10 kPa load, p_exact the analytic series (evaluated here
+#    from the scene's K, μ, k_w, ρ_w and height).
+# Not here yet: the 3D bar (its scene is not calibrated).
 # Each wall time is one whole `periporo run` (model build included), all in this invocation.
 set -eu
 B=${1:-build}
@@ -68,6 +71,17 @@ curve_error() {
       e = num / den; if (e == 0) e = 1e-16; printf "%.4g", e }' "$1/history.csv" "$2/history.csv"
 }
 
+# Terzaghi: max |p − series| / p0 over the probe line at time T (s) of probes.csv in DIR
+terzaghi_error() {
+  awk -F, -v T="$2" 'BEGIN { K = 2.2e6; mu = 1.67e6; kw = 1e-7; rw = 1000; g = 9.81; h = 0.1; p0 = 1e4
+      cv = kw * (K + 4 * mu / 3) / (rw * g); pi = 3.14159265358979 }
+    FNR == 1 { next }
+    ($1 - T) < 1e-6 && (T - $1) < 1e-6 { z = h - $4; s = 0
+      for (m = 0; m < 300; ++m) { M = pi * (2 * m + 1) / 2; s += 2 * p0 / M * sin(M * z / h) * exp(-M * M * cv * T / (h * h)) }
+      d = $5 - s; if (d < 0) d = -d; if (d > e) e = d }
+    END { printf "%.4g", e / p0 }' "$1/probes.csv"
+}
+
 CSV=$OUT/speed_vs_error.csv
 echo "case,setting,wall_s,error" > "$CSV.tmp"
 
@@ -104,6 +118,15 @@ for tol in 1e-4 1e-6 1e-8 1e-10; do
   # shellcheck disable=SC2086
   w=$(run tol_$tol $WING --set time.step=10s --set solver.tolerance=$tol)
   echo "tolerance,solver.tolerance=$tol,$w,$(curve_error "$TMP/tol_ref" "$TMP/tol_$tol")" >> "$CSV.tmp"
+done
+
+TZ=inputs/terzaghi_1d.yaml
+for c in fixed_stress paper; do
+  for dt in 111 55.5 11.1 1 0.1; do
+    w=$(run tz_${c}_$dt "$TZ" --set time.step=${dt}s --set solver.coupling=$c --set time.end=111s \
+      --set 'output.times=[111 s]')
+    echo "terzaghi $c,time.step=${dt}s,$w,$(terzaghi_error "$TMP/tz_${c}_$dt" 111)" >> "$CSV.tmp"
+  done
 done
 
 mv "$CSV.tmp" "$CSV"

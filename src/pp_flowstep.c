@@ -19,6 +19,8 @@
 #define BOUND_FACTOR 1e3   /* |p| beyond this many pressure scales of the scene: unstable */
 #define STRAIN_REF 1e-3    /* volumetric strain behind the mechanical pressure scale */
 #define GRAVITY 9.81       /* m/s² */
+#define KRYLOV_M 30        /* GMRES basis (no restart: a failed GMRES falls back to Picard) */
+#define KRYLOV_RTOL 1e-6   /* inexact Newton: ‖J δ + R‖ ≤ this × ‖R‖ */
 
 struct pp_flowstep {
   const pp_scene *s;
@@ -32,7 +34,7 @@ struct pp_flowstep {
   double p_bound; /* |p| above which the step is refused as unstable (Pa) */
   const double *kfac; /* per-point factor on kappa (the solid's), or NULL */
   int fixed_stress;
-  int fixed_p;      /* coupling `iterated` after its first pass: stage 1 at p* = the last p */
+  int fixed_p;      /* a fixed-stress pass after the first: stage 1 about the last p and θ */
   int32_t *dof;
   int64_t ndof;
   uint8_t *fixedp; /* prescribed pressure */
@@ -46,6 +48,12 @@ struct pp_flowstep {
   uint8_t *hdof;    /* held flag per DOF */
   pp_chol *chol;
   int have_factor;
+  /* Newton–Krylov (solver.flow: newton): GMRES on the full Jacobian, applied by differences
+   * of the residual, right-preconditioned by the Picard matrix's factor; scratch made once */
+  int newton;
+  const double *cur_u, *cur_zeta;
+  const uint8_t *cur_state;
+  double *kv, *kz, *kp, *kr0, *kr1; /* (KRYLOV_M+1) × ndof, KRYLOV_M × ndof, n, ndof, ndof */
   pp_flowstep_stats st;
 };
 
@@ -64,6 +72,11 @@ void pp_flowstep_destroy(pp_flowstep **pf) {
   free(f->J.val); /* J shares A's pattern */
   pp_csr_free(&f->A);
   free(f->diag_at);
+  free(f->kv);
+  free(f->kz);
+  free(f->kp);
+  free(f->kr0);
+  free(f->kr1);
   free(f->hdof);
   pp_chol_destroy(&f->chol);
   free(f);
@@ -175,6 +188,15 @@ int pp_flowstep_create(const pp_scene *s, const pp_points *p, const pp_bonds *b,
   f->ndof = nd;
   PP_TRY(rc, pp_alloc((size_t)nd + 1, sizeof(double), (void **)&f->R, "flow residual"));
   PP_TRY(rc, pp_alloc((size_t)nd + 1, sizeof(double), (void **)&f->dp, "flow update"));
+  f->newton = s->solver.flow_newton;
+  if (f->newton) {
+    const size_t nb = (size_t)nd + 1;
+    PP_TRY(rc, pp_alloc(nb * (KRYLOV_M + 1), sizeof(double), (void **)&f->kv, "Krylov basis"));
+    PP_TRY(rc, pp_alloc(nb * KRYLOV_M, sizeof(double), (void **)&f->kz, "Krylov basis"));
+    PP_TRY(rc, pp_alloc(n, sizeof(double), (void **)&f->kp, "Krylov scratch"));
+    PP_TRY(rc, pp_alloc(nb, sizeof(double), (void **)&f->kr0, "Krylov scratch"));
+    PP_TRY(rc, pp_alloc(nb, sizeof(double), (void **)&f->kr1, "Krylov scratch"));
+  }
   for (pp_idx i = 0; i < p->n; ++i) {
     if (!porous(f, i)) continue;
     f->pn[i] = f->pstar[i] = f->pr[i];
@@ -221,8 +243,16 @@ void pp_flowstep_q(void *ctx, pp_idx i, double theta, double *q, double *dq) {
     return;
   }
   double ps, g = 0.0;
-  if (f->fixedp[i] || f->held[i] || f->fixed_p) {
+  if (f->fixedp[i] || f->held[i]) {
     ps = f->pr[i];
+  } else if (f->fixed_p) {
+    /* a later pass: about the last stage 2's p and the θ it saw (f->th), with the first
+     * pass's storage, so the tangent (and its factorisation) stays the first pass's; at
+     * the fixed point θ = θ_last and p* = p */
+    const double chi = f->chin[i] + f->dt * f->dn[i];
+    ps = f->pr[i] - f->Srn[i] * (theta - f->th[i]) / chi;
+    double sr = pp_fluid_saturation(&f->ret, ps), dsr = pp_fluid_dsaturation(&f->ret, ps);
+    g = (sr + ps * dsr) * f->Srn[i] / chi;
   } else {
     /* The stabilised couplings take the point's own drainage implicitly, Q_i(p*) ≈ Q_n,i −
      * d_i (p* − p_n), so the storage becomes χ_n + Δt d_i (the paper's scheme: χ_n).  Pressure
@@ -249,7 +279,7 @@ void pp_flowstep_initial_q(const pp_flowstep *f, double *q) {
 }
 
 /* Stage-2 residual at the current pr, into R (free DOFs); returns Σ|R|. */
-static double residual(pp_flowstep *f) {
+static double residual_into(pp_flowstep *f, double *R) {
   const pp_points *p = f->p;
   double sum = 0;
   for (pp_idx i = 0; i < f->n; ++i) {
@@ -257,17 +287,112 @@ static double residual(pp_flowstep *f) {
     if (r < 0) continue;
     f->Sr[i] = pp_fluid_saturation(&f->ret, f->pr[i]);
     if (f->held[i]) {
-      f->R[r] = 0.0;
+      R[r] = 0.0;
       continue;
     }
     double v = p->vol[i] * (f->phi * (f->Sr[i] - f->Srn[i]) +
                             f->phi * f->Srn[i] * (f->pr[i] - f->pn[i]) / f->Kw +
                             f->Srn[i] * (f->th[i] - f->thn[i]) + Lterm(f, i) * (f->pr[i] - f->pstar[i]) -
                             f->dt * (f->Q[i] + f->sink[i]));
-    f->R[r] = v;
+    R[r] = v;
     sum += fabs(v);
   }
   return sum;
+}
+
+static double residual(pp_flowstep *f) { return residual_into(f, f->R); }
+
+/* The residual at pr + ε v (free, not held DOFs), into out; pr is restored. */
+static void residual_at(pp_flowstep *f, const double *v, double eps, double *out) {
+  memcpy(f->kp, f->pr, (size_t)f->n * sizeof(double));
+  for (pp_idx i = 0; i < f->n; ++i) {
+    const int32_t r = f->dof[i];
+    if (r >= 0 && !f->held[i]) f->pr[i] += eps * v[r];
+  }
+  pp_flow_update_conductivity(f->flow, f->pr, f->cur_u, f->cur_state, f->cur_zeta, f->zeta_fr);
+  pp_flow_rate(f->flow, f->pr, f->Q);
+  residual_into(f, out);
+  memcpy(f->pr, f->kp, (size_t)f->n * sizeof(double));
+}
+
+static double dot(const double *a, const double *b, int64_t n) {
+  double s = 0;
+  for (int64_t k = 0; k < n; ++k) s += a[k] * b[k];
+  return s;
+}
+
+/*
+ * Newton step by GMRES: J δ = −R0 with J v ≈ [R(p + ε v) − R0] / ε, right-preconditioned by
+ * the Picard matrix's factor (M⁻¹ = CHOLMOD solve).  On entry f->R holds −R0 and f->kr0 R0.
+ * Returns 0 and δ in f->dp when ‖J δ + R0‖ ≤ KRYLOV_RTOL ‖R0‖ within KRYLOV_M iterations.
+ */
+static int gmres_step(pp_flowstep *f, int *iters) {
+  const int64_t n = f->ndof;
+  const int m = KRYLOV_M;
+  double H[(KRYLOV_M + 1) * KRYLOV_M], cs[KRYLOV_M], sn[KRYLOV_M], g[KRYLOV_M + 1], y[KRYLOV_M];
+  double pmax = 0;
+  for (pp_idx i = 0; i < f->n; ++i) pmax = fmax(pmax, fabs(f->pr[i]));
+  const double beta = sqrt(dot(f->R, f->R, n));
+  *iters = 0;
+  memset(f->dp, 0, (size_t)n * sizeof(double));
+  if (!(beta > 0)) return 0;
+  for (int64_t k = 0; k < n; ++k) f->kv[k] = f->R[k] / beta;
+  memset(g, 0, sizeof g);
+  g[0] = beta;
+  int j = 0, ok = 0;
+  for (; j < m; ++j) {
+    double *vj = f->kv + (size_t)j * n, *zj = f->kz + (size_t)j * n, *w = f->kv + (size_t)(j + 1) * n;
+    PP_CALL(pp_chol_solve(f->chol, vj, zj));
+    double zmax = 0;
+    for (int64_t k = 0; k < n; ++k) zmax = fmax(zmax, fabs(zj[k]));
+    if (!(zmax > 0)) break;
+    const double eps = 1e-7 * (1.0 + pmax) / zmax;
+    residual_at(f, zj, eps, f->kr1);
+    for (int64_t k = 0; k < n; ++k) w[k] = (f->kr1[k] - f->kr0[k]) / eps;
+    for (int i = 0; i <= j; ++i) { /* modified Gram–Schmidt */
+      const double *vi = f->kv + (size_t)i * n;
+      const double h = dot(w, vi, n);
+      H[i * m + j] = h;
+      for (int64_t k = 0; k < n; ++k) w[k] -= h * vi[k];
+    }
+    const double hn = sqrt(dot(w, w, n));
+    H[(j + 1) * m + j] = hn;
+    for (int i = 0; i < j; ++i) { /* earlier rotations */
+      const double a = H[i * m + j], b = H[(i + 1) * m + j];
+      H[i * m + j] = cs[i] * a + sn[i] * b;
+      H[(i + 1) * m + j] = -sn[i] * a + cs[i] * b;
+    }
+    const double a = H[j * m + j], r = hypot(a, hn);
+    cs[j] = r > 0 ? a / r : 1.0;
+    sn[j] = r > 0 ? hn / r : 0.0;
+    H[j * m + j] = r;
+    H[(j + 1) * m + j] = 0.0;
+    g[j + 1] = -sn[j] * g[j];
+    g[j] = cs[j] * g[j];
+    *iters = j + 1;
+    if (fabs(g[j + 1]) <= KRYLOV_RTOL * beta) {
+      ok = 1;
+      ++j;
+      break;
+    }
+    if (!(hn > 0)) {
+      ok = 1;
+      ++j;
+      break;
+    }
+    for (int64_t k = 0; k < n; ++k) w[k] /= hn;
+  }
+  if (!ok) return PP_ERR_NUMERIC;
+  for (int i = j - 1; i >= 0; --i) { /* back substitution */
+    double t = g[i];
+    for (int l = i + 1; l < j; ++l) t -= H[i * m + l] * y[l];
+    y[i] = t / H[i * m + i];
+  }
+  for (int i = 0; i < j; ++i) {
+    const double *zi = f->kz + (size_t)i * n;
+    for (int64_t k = 0; k < n; ++k) f->dp[k] += y[i] * zi[k];
+  }
+  return 0;
 }
 
 /* J = Δt A + diag(V (φ S_r' + φ S_r,n / K_w + L)); rows and columns of held points keep only
@@ -326,14 +451,32 @@ int pp_flowstep_solve(pp_flowstep *f, const double *theta, const double *u, cons
     matrix(f);
     int rc = -1, iters = 0;
     double rel = 0;
+    if (f->newton) memcpy(f->kr0, f->R, (size_t)f->ndof * sizeof(double));
     for (int64_t r = 0; r < f->ndof; ++r) f->R[r] = -f->R[r];
-    if (f->have_factor) {
+    if (f->newton) {
+      /* a Picard matrix's factor preconditions GMRES on the full Jacobian: the one held
+       * (stale) first, as Picard's CG does; refactorised when GMRES does not converge */
+      f->cur_u = u, f->cur_state = state, f->cur_zeta = zeta;
+      for (int attempt = 0; attempt < 2 && rc != 0; ++attempt) {
+        if (!f->have_factor || attempt == 1) {
+          PP_CALL(pp_chol_factorise(f->chol, &f->J));
+          f->have_factor = 1;
+          f->st.factorisations++;
+        }
+        rc = gmres_step(f, &iters);
+        f->st.krylov_iterations += iters;
+        if (rc != 0) pp_error_clear(); /* then the Picard update below */
+      }
+    }
+    if (f->newton && rc == 0) {
+      /* δ in f->dp */
+    } else if (f->have_factor) {
       memset(f->dp, 0, (size_t)f->ndof * sizeof(double));
       rc = pp_chol_pcg(f->chol, &f->J, f->R, f->dp, 1e-13, 30, &iters, &rel);
       if (rc == 0) f->st.pcg_solves++;
       else pp_error_clear();
     }
-    if (rc != 0) {
+    if (rc != 0 && !f->newton) {
       PP_CALL(pp_chol_factorise(f->chol, &f->J));
       f->have_factor = 1;
       f->st.factorisations++;

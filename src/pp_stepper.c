@@ -28,7 +28,7 @@
 #define CASCADE_CAP 100000 /* re-solves of a followed cascade */
 #define ITER_MAX 100       /* fixed-stress passes per step before the step is cut */
 #define ITER_TOL_PA 1e-3   /* |p − p*| below which the passes stop whatever the step's change, Pa */
-#define SPLIT_ONE_FS 0.2   /* fixed_stress: one pass is enough when |p − p*| ≤ this × max |p − p_n| */
+#define SPLIT_ONE_FS 0.05  /* fixed_stress: one pass is enough when |p − p*| ≤ this × max |p − p_n| */
 #define SPLIT_TOL_FS 1e-2  /* fixed_stress: otherwise passes until |p − p*| ≤ this × max |p − p_n| */
 #define SPLIT_TOL_IT 1e-4  /* iterated: the same, tight */
 #define GRAVITY 9.81       /* m/s² (MODEL.md constants) */
@@ -202,6 +202,64 @@ static double critical_stretch(const run *r) {
   if (r->dim == 3) return sqrt(G0 / ((3 * mu + pow(0.75, 4) * (K - 5 * mu / 3)) * delta));
   const double kap = K + mu / 3;
   return sqrt(G0 / ((6 * mu / pi + 16 / (9 * pi * pi) * (kap - 2 * mu)) * delta));
+}
+
+/* Rigid regions (`rigid: [~, true]`): one Newton tie per region and component (newton.h).
+ * A tie's points must hang together through the tangent's couplings, and a point component
+ * may belong to one rigid region only; both are scene errors located at the region. */
+static int setup_ties(run *r) {
+  const pp_scene *s = r->s;
+  const int dim = r->dim;
+  int64_t total = 0;
+  for (int g = 0; g < s->nregions; ++g) {
+    if (!(s->regions[g].has & PP_BC_RIGID)) continue;
+    int64_t cnt = 0;
+    for (pp_idx i = 0; i < r->n; ++i) cnt += r->p->regions[i] >> g & 1u;
+    for (int a = 0; a < dim; ++a) total += s->regions[g].rigid_comp[a] ? cnt : 0;
+  }
+  if (total == 0) return 0;
+  pp_newton_tie ties[PP_MAX_ITEMS * 3];
+  int nt = 0, rc = 0;
+  int64_t at = 0;
+  pp_idx *pts = NULL;
+  int32_t *owner = (int32_t *)r->work; /* nd ints fit in the 6 n doubles of work */
+  PP_TRY(rc, pp_alloc((size_t)total, sizeof(pp_idx), (void **)&pts, "rigid regions"));
+  for (size_t k = 0; k < r->nd; ++k) owner[k] = -1;
+  for (int g = 0; g < s->nregions; ++g) {
+    const pp_region_def *reg = &s->regions[g];
+    for (int a = 0; a < dim && (reg->has & PP_BC_RIGID); ++a) {
+      if (!reg->rigid_comp[a]) continue;
+      const int64_t start = at;
+      for (pp_idx i = 0; i < r->n; ++i) {
+        if (!(r->p->regions[i] >> g & 1u)) continue;
+        const size_t k = (size_t)i * dim + a;
+        if (owner[k] >= 0) {
+          rc = pp_scene_error_at(reg->src,
+                                 "regions '%s' and '%s' are both rigid in %c and share points; "
+                                 "merge them into one region",
+                                 s->regions[owner[k]].name, reg->name, "xyz"[a]);
+          goto fail;
+        }
+        owner[k] = g;
+        pts[at++] = i;
+      }
+      const int64_t pieces = pp_newton_tie_pieces(&r->pattern, pts + start, at - start);
+      if (pieces < 0) PP_FAIL(rc, PP_ERR_NOMEM, "out of memory for the rigid regions");
+      if (pieces > 1) {
+        rc = pp_scene_error_at(reg->src,
+                               "region '%s' is rigid in %c but its points fall into %lld pieces "
+                               "more than two horizons apart; select one connected set of points "
+                               "(e.g. a face), or one region per piece",
+                               reg->name, "xyz"[a], (long long)pieces);
+        goto fail;
+      }
+      ties[nt++] = (pp_newton_tie){a, at - start, pts + start};
+    }
+  }
+  PP_TRY(rc, pp_newton_set_ties(r->nw, ties, nt));
+fail:
+  free(pts);
+  return rc;
 }
 
 /* ------------------------------------------------------------------ support, holding */
@@ -891,6 +949,15 @@ static int setup(run *r) {
       free(f);
       PP_CALL(rc);
     }
+    if (s->mat.fracture.keep_broken_fluid_force) { /* the paper's literal text (MODEL.md) */
+      double *p0 = NULL;
+      PP_CALL(pp_alloc(n, sizeof(double), (void **)&p0, "initial effective stress"));
+      for (pp_idx i = 0; i < r->n; ++i)
+        p0[i] = (r->p->flags[i] & PP_PT_POROUS) ? s->init.effective_stress : 0.0;
+      int rc = pp_solid_keep_fluid_force(r->solid, p0);
+      free(p0);
+      PP_CALL(rc);
+    }
   }
   if (s->physics.flow) {
     PP_CALL(pp_alloc(n, 1, (void **)&r->porous_mask, "porous mask"));
@@ -964,6 +1031,7 @@ static int setup(run *r) {
                          s->solver.reuse_factor, s->solver.pcg_max_iterations, r->fs != NULL,
                          s->physics.fracture};
   PP_CALL(pp_newton_create(&prob, r->presc, &opts, &r->nw));
+  PP_CALL(setup_ties(r)); /* rigid regions: before any hold changes the tangent */
   int64_t pieces = 0, held = update_support(r, &pieces);
   PP_CHECK(held < r->n || r->n == 0, PP_ERR_INPUT,
            "%s: the body has no displacement constraint; add a boundary region with displacement "

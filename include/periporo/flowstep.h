@@ -50,6 +50,7 @@ typedef struct {
   double boundary_water; /**< kg entered through the boundaries so far (negative: left) */
   int iterations;        /**< Picard iterations of the last stage 2 */
   int64_t total_iterations, factorisations, pcg_solves;
+  int64_t krylov_iterations; /**< GMRES iterations of the Newton flow stage */
   double t_solve;
   int64_t limited;       /**< evaporating points held at the suction limit */
 } pp_flowstep_stats;
