@@ -452,7 +452,12 @@ static void colour_bar(cairo_t *cr, const pp_map_frame *fr, const char *unit, in
     if (fabs(v) < 0.5 * res) v = 0.0;
     cairo_move_to(cr, b[2], y);
     cairo_line_to(cr, b[2] + 5, y);
-    snprintf(buf, sizeof buf, "%.4g", v);
+    /* enough significant digits that neighbouring ticks read differently (a pressure map
+     * spanning a few Pa around −50 kPa needs 7, not "-50.01" five times) */
+    const double mag = fmax(fabs(fr->vmin), fabs(fr->vmax));
+    int sig = step > 0 && mag > 0 ? (int)ceil(log10(mag / step)) + 2 : 4;
+    sig = sig < 4 ? 4 : sig > 12 ? 12 : sig;
+    snprintf(buf, sizeof buf, "%.*g", sig, v);
     text_at(cr, b[2] + 9, y, buf, 0.0, 0.5, 13, 0.0);
   }
   cairo_stroke(cr);
