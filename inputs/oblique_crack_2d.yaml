@@ -66,3 +66,13 @@ time:
 
 output:
   times: [2100 s, 2500 s, 2700 s, 3000 s]
+
+# probes: just beyond each pre-crack tip (where the crack must start), away from the
+# pre-crack's line above and below the centre, and just outside the lower grip's
+# unbreakable zone (where a too coarse lattice cracks first instead of the tips)
+probes:
+  tip_left: {point: [52 mm, 70.6 mm]}
+  tip_right: {point: [89 mm, 70.6 mm]}
+  above: {point: [70.6 mm, 115 mm]}
+  below: {point: [70.6 mm, 26 mm]}
+  grip_low: {point: [23 mm, 23 mm]}
