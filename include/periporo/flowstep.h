@@ -3,17 +3,23 @@
  * integration"): the explicit pressure predictor that stage 1 (mechanics) uses, and stage 2,
  * the flow solve in the updated configuration.
  *
- * Stage 1.  For a porous point, p*_i = p_n,i + [Δt (Q_n,i + r_n,i) − S_r,n,i (θ_i − θ_n,i)] / χ_n,i
- * with Q_n stored from step n's stage 2; the bond's constant stress is q_i = p'_0 − S_r(p*) p*
- * and ∂q_i/∂θ_i = g_i = [S_r(p*) + p* S_r'(p*)] S_r,n / χ_n (the undrained stiffening).
+ * Stage 1.  For a porous point, p*_i = p_n,i + [Δt (Q_n,i + r_n,i) − S_r,n,i (θ_i − θ_n,i)] / χ'_i
+ * with Q_n stored from step n's stage 2 and χ'_i = χ_n,i (coupling `paper`, MODEL.md) or
+ * χ_n,i + Δt d_i (the stabilised couplings: the point's own drainage d_i = A_ii/V_i taken
+ * implicitly, which keeps pressure patterns the skeleton cannot take up bounded); the bond's
+ * constant stress is q_i = p'_0 − S_r(p*) p* and ∂q_i/∂θ_i = g_i = [S_r(p*) + p* S_r'(p*)]
+ * S_r,n / χ'_i (the undrained stiffening).  A later fixed-stress pass (pp_flowstep_iterate)
+ * predicts about the last stage 2 instead: p*_i = p_i − S_r,n (θ_i − θ_last,i) / χ'_i.
  * pp_flowstep_q is the per-point hook the solid calls after computing θ_i.
  *
  * Stage 2.  With u_{n+1} (so θ_{n+1}) frozen, solve for p_{n+1} at the free porous points
  *   V_i { φ [S_r(p) − S_r,n] + φ S_r,n (p − p_n)/K_w + S_r,n (θ_{n+1} − θ_n) + L (p − p*) }
  *     − Δt V_i (Q_i(p) + r_i) = 0,
- * L = 0 (coupling `paper`) or S_r,n² / κ (`fixed_stress`, default), by modified Picard:
- * the matrix Δt A(k_r frozen) + diag(V (φ S_r'(p) + φ S_r,n / K_w + L)) is symmetric positive
- * definite and goes to CHOLMOD (CG on a stale factor first, as for the mechanics).
+ * L = 0 (coupling `paper`) or S_r,n² / κ (`fixed_stress`, default), by Newton (default:
+ * GMRES on the full Jacobian, applied by differences of the residual, right-preconditioned
+ * by the factor of the Picard matrix) or modified Picard (`solver.flow_solver: picard`):
+ * the Picard matrix Δt A(k_r frozen) + diag(V (φ S_r'(p) + φ S_r,n / K_w + L)) is symmetric
+ * positive definite and goes to CHOLMOD (a stale factor first, as for the mechanics).
  * Boundaries: prescribed pressure (no unknown), flux r_i = q A_i / V_i on a face's outer
  * layer, evaporation r_i = −q_e A_i / V_i switching to a held suction s_max once the point's
  * suction reaches it (the point then keeps p = −s_max).
