@@ -8,6 +8,9 @@
  * bonds, so any round-off difference that flipped a bond would show), and reactions equal
  * to 1e-9 relative (sums in the sparse factorisation's BLAS may be blocked differently at
  * another thread count; everything else is owner-computes and bitwise equal).
+ * Then the two flow cases: the drying column (flow stage by Newton–Krylov) and Terzaghi at
+ * 11.1 s steps (the coupled step with its fixed-stress passes): the same number of steps and
+ * probe pressures equal to 1e-9 of the scene's pressure scale (100 kPa, 10 kPa).
  */
 #define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
@@ -17,7 +20,7 @@
 
 #include "check.h"
 
-#define MAXROWS 256
+#define MAXROWS 512
 #define MAXCOLS 64
 
 typedef struct {
@@ -40,6 +43,32 @@ static int load(const char *path, table *t) {
   }
   fclose(f);
   return 0;
+}
+
+/* Runs `args` at 1 and 2 threads; compares history rows and probes.csv's pressure column. */
+static void flow_case(const char *exe, const char *dir, const char *name, const char *args,
+                      double pscale) {
+  table h[2], pr[2];
+  for (int th = 1; th <= 2; ++th) {
+    char cmd[4096], path[1200];
+    snprintf(cmd, sizeof cmd, "%s run %s --quiet --threads %d -o %s/%s%d > /dev/null 2>&1", exe, args,
+             th, dir, name, th);
+    int st = system(cmd);
+    CHECK(WIFEXITED(st) && WEXITSTATUS(st) == 0, "%s at %d threads failed", name, th);
+    snprintf(path, sizeof path, "%s/%s%d/history.csv", dir, name, th);
+    CHECK(load(path, &h[th - 1]) == 0, "no history for %s", name);
+    snprintf(path, sizeof path, "%s/%s%d/probes.csv", dir, name, th);
+    CHECK(load(path, &pr[th - 1]) == 0, "no probes for %s", name);
+  }
+  CHECK(h[0].rows > 0 && h[0].rows == h[1].rows, "%s: %d vs %d steps", name, h[0].rows, h[1].rows);
+  CHECK(pr[0].rows > 0 && pr[0].rows == pr[1].rows, "%s: %d vs %d probe rows", name, pr[0].rows,
+        pr[1].rows);
+  double worst = 0;
+  for (int r = 0; r < pr[0].rows && r < pr[1].rows; ++r) /* time,probe,x,y,p,... */
+    worst = fmax(worst, fabs(pr[0].v[r][4] - pr[1].v[r][4]));
+  printf("%s: %d steps, largest pressure difference between 1 and 2 threads %.3g Pa\n", name,
+         h[0].rows, worst);
+  CHECK(worst <= 1e-9 * pscale, "%s: pressures differ by %g Pa", name, worst);
 }
 
 int main(int argc, char **argv) {
@@ -76,6 +105,8 @@ int main(int argc, char **argv) {
   }
   CHECK_EQ(bad, 0);
   CHECK(broken > 0, "no bond broke: the comparison did not cover breakage");
+  flow_case(argv[1], dir, "dry", "../inputs/drying_column_1d.yaml", 1e5);
+  flow_case(argv[1], dir, "tz", "../inputs/terzaghi_1d.yaml --set time.step=11.1s", 1e4);
   char cmd[1200];
   snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
   if (system(cmd) != 0) fprintf(stderr, "could not remove %s\n", dir);
