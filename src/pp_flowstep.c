@@ -468,19 +468,19 @@ int pp_flowstep_solve(pp_flowstep *f, const double *theta, const double *u, cons
         if (rc != 0) pp_error_clear(); /* then the Picard update below */
       }
     }
-    if (f->newton && rc == 0) {
-      /* δ in f->dp */
-    } else if (f->have_factor) {
-      memset(f->dp, 0, (size_t)f->ndof * sizeof(double));
-      rc = pp_chol_pcg(f->chol, &f->J, f->R, f->dp, 1e-13, 30, &iters, &rel);
-      if (rc == 0) f->st.pcg_solves++;
-      else pp_error_clear();
-    }
-    if (rc != 0 && !f->newton) {
-      PP_CALL(pp_chol_factorise(f->chol, &f->J));
-      f->have_factor = 1;
-      f->st.factorisations++;
-      PP_CALL(pp_chol_solve(f->chol, f->R, f->dp));
+    if (rc != 0) { /* the Picard update: CG on the held factor, else refactorise */
+      if (f->have_factor) {
+        memset(f->dp, 0, (size_t)f->ndof * sizeof(double));
+        rc = pp_chol_pcg(f->chol, &f->J, f->R, f->dp, 1e-13, 30, &iters, &rel);
+        if (rc == 0) f->st.pcg_solves++;
+        else pp_error_clear();
+      }
+      if (rc != 0) {
+        PP_CALL(pp_chol_factorise(f->chol, &f->J));
+        f->have_factor = 1;
+        f->st.factorisations++;
+        PP_CALL(pp_chol_solve(f->chol, f->R, f->dp));
+      }
     }
     for (pp_idx i = 0; i < f->n; ++i) {
       int32_t r = f->dof[i];
