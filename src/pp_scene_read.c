@@ -267,6 +267,18 @@ int pp_scene_read_str(const pp_sect *s, const char *key, bool required, char *ou
 }
 
 /* Exactly s->dim components (unused ones stay 0); items are named PATH[i] in messages. */
+/* A per-component value must be a list of `dimension` entries. */
+static int check_components(const pp_sect *s, const pp_node *n, const char *path, const char *ex) {
+  if (n->kind != PP_NODE_SEQ)
+    return SCENE_ERR(n->src, "%s must be a list of %d components; write e.g. %s", path, s->dim, ex);
+  if (n->n != s->dim)
+    return SCENE_ERR(n->src,
+                     "%s has %d component%s but the scene is %dD; write %d components, "
+                     "e.g. %s",
+                     path, n->n, n->n == 1 ? "" : "s", s->dim, s->dim, ex);
+  return 0;
+}
+
 int pp_scene_read_vec(const pp_sect *s, const char *key, bool required, double out[3],
                       bool comp[3]) {
   const pp_node *n;
@@ -276,13 +288,7 @@ int pp_scene_read_vec(const pp_sect *s, const char *key, bool required, double o
   char path[PP_SCENE_PATH_MAX], ex[96];
   pp_scene_sect_key_path(s, key, path, sizeof path);
   pp_scene_key_example(d, s->dim, ex, sizeof ex);
-  if (n->kind != PP_NODE_SEQ)
-    return SCENE_ERR(n->src, "%s must be a list of %d components; write e.g. %s", path, s->dim, ex);
-  if (n->n != s->dim)
-    return SCENE_ERR(n->src,
-                     "%s has %d component%s but the scene is %dD; write %d components, "
-                     "e.g. %s",
-                     path, n->n, n->n == 1 ? "" : "s", s->dim, s->dim, ex);
+  PP_CALL(check_components(s, n, path, ex));
   out[0] = out[1] = out[2] = 0.0;
   if (comp) comp[0] = comp[1] = comp[2] = false;
   int i = 0;
@@ -306,13 +312,7 @@ int pp_scene_read_vecb(const pp_sect *s, const char *key, bool required, bool ou
   char path[PP_SCENE_PATH_MAX], ex[96], e[PP_ECHO_MAX];
   pp_scene_sect_key_path(s, key, path, sizeof path);
   pp_scene_key_example(d, s->dim, ex, sizeof ex);
-  if (n->kind != PP_NODE_SEQ)
-    return SCENE_ERR(n->src, "%s must be a list of %d components; write e.g. %s", path, s->dim, ex);
-  if (n->n != s->dim)
-    return SCENE_ERR(n->src,
-                     "%s has %d component%s but the scene is %dD; write %d components, "
-                     "e.g. %s",
-                     path, n->n, n->n == 1 ? "" : "s", s->dim, s->dim, ex);
+  PP_CALL(check_components(s, n, path, ex));
   int i = 0;
   for (const pp_node *c = n->first; c; c = c->next, ++i) {
     if (pp_scene_node_is_null(c)) continue;
