@@ -231,7 +231,8 @@ static const pp_key_def keys[] = {
      .meaning = "flow stage: Newton (GMRES on the full Jacobian, preconditioned by the Picard "
                 "matrix's factor) or modified Picard"},
     {.path = "solver.tolerance", .kind = PP_K_NUM, D_NONE, OPEN01, DEF(1e-8), .def = "1e-8",
-     .meaning = "Newton: residual norm relative to the first residual of the step"},
+     .meaning = "Newton: residual norm relative to the first residual of the step (below the "
+                "force of a 1e-9 strain on one point's bonds it is converged anyway)"},
     {.path = "solver.max_iterations", .kind = PP_K_INT, .lo_kind = '[', .lo = 1, DEF(20),
      .def = "20", .meaning = "Newton iterations before the step is cut"},
     {.path = "solver.max_resolves", .kind = PP_K_INT, .lo_kind = '[', .lo = 1, DEF(50),

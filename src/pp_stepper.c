@@ -31,6 +31,8 @@
 #define SPLIT_ONE_FS 0.05  /* fixed_stress: one pass is enough when |p − p*| ≤ this × max |p − p_n| */
 #define SPLIT_TOL_FS 1e-2  /* fixed_stress: otherwise passes until |p − p*| ≤ this × max |p − p_n| */
 #define SPLIT_TOL_IT 1e-4  /* iterated: the same, tight */
+#define SPLIT_FLOOR_FS 1e-4 /* fixed_stress: and never below this × max |p| (a lag, not a drift:
+                             * the next step's stage 1 starts from stage 2's p) */
 #define GRAVITY 9.81       /* m/s² (MODEL.md constants) */
 
 typedef struct {
@@ -668,6 +670,16 @@ static int64_t break_bonds(run *r) {
   return nb;
 }
 
+/* Force scale of the convergence test: a strain of 1e-6 on one point's bonds, of the softest
+ * material (a stiff box must not loosen the test on a soft one). */
+static double force_scale(const run *r) {
+  if (!r->solid) return 0.0;
+  double kmin = r->solid->kappa;
+  if (r->solid->kfac)
+    for (pp_idx i = 0; i < r->n; ++i) kmin = fmin(kmin, pp_solid_kappa(r->solid, i));
+  return 1e-6 * kmin * pow(r->p->spacing, r->dim - 1);
+}
+
 /* Try the step to t; on failure leave everything as it was (caller restores u). */
 static int try_step(run *r, double t, double fscale, int follow_cascade, int *its, int *resolves,
                     int64_t *broken) {
@@ -717,13 +729,14 @@ static int try_step(run *r, double t, double fscale, int follow_cascade, int *it
     if (!passes) return 0;
     /* ---- fixed-stress passes: while stage 1 ran at a pressure too far from the solved one,
      * repeat both stages with stage 1 at the last p (one pass where the split is accurate) */
-    double dpmax = 0;
-    const double gap = pp_flowstep_split_gap(r->fs, &dpmax);
+    double dpmax = 0, pmax = 0;
+    const double gap = pp_flowstep_split_gap(r->fs, &dpmax, &pmax);
     /* one pass where the split is accurate (weakly coupled, unsaturated soil: the gap is a few
      * per cent of the step's change), passes to a tight gap where it is not (saturated soil
      * with stiff water: the first gap is most of the change) */
     const double tol = pass == 0 && cpl == PP_COUPLING_FIXED_STRESS ? SPLIT_ONE_FS : split_tol;
-    if (gap <= fmax(ITER_TOL_PA, tol * dpmax)) return 0;
+    const double floor_pa = cpl == PP_COUPLING_FIXED_STRESS ? SPLIT_FLOOR_FS * pmax : 0.0;
+    if (gap <= fmax(fmax(ITER_TOL_PA, floor_pa), tol * dpmax)) return 0;
     if (pass >= ITER_MAX)
       return pp_error_set(PP_ERR_NUMERIC, __FILE__, __LINE__, __func__,
                           "the fixed-stress passes did not converge in %d (|p - p*| = %.3g Pa, "
@@ -1027,7 +1040,11 @@ static int setup(run *r) {
   }
   pp_newton_problem prob = {r, r->dim, r->n, &r->pattern, cb_residual, cb_prepare, cb_tangent_row};
   /* with flow the undrained stiffening makes the tangent depend on u (and on the step) */
-  pp_newton_opts opts = {s->solver.tolerance, 0.0, s->solver.max_iterations,
+  /* absolute floor: a residual below the force of a 1e-9 strain on one point's bonds is
+   * converged whatever the first residual was (a step whose load changed by a few Pa would
+   * otherwise ask for round-off: the residual left is not carried, the next step's Newton
+   * starts from the exact residual) */
+  pp_newton_opts opts = {s->solver.tolerance, 1e-3 * force_scale(r), s->solver.max_iterations,
                          s->solver.reuse_factor, s->solver.pcg_max_iterations, r->fs != NULL,
                          s->physics.fracture};
   PP_CALL(pp_newton_create(&prob, r->presc, &opts, &r->nw));
@@ -1098,12 +1115,7 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
     PP_TRY(rc, write_probes(r, 0.0));
     res->wall_output += pp_wtime() - t0;
   }
-  /* force scale for the convergence test: a strain of 1e-6 on one point's bonds */
-  /* (the softest material's: a stiff box must not loosen the test on a soft one) */
-  double kmin = r->solid ? r->solid->kappa : 0.0;
-  if (r->solid && r->solid->kfac)
-    for (pp_idx i = 0; i < r->n; ++i) kmin = fmin(kmin, pp_solid_kappa(r->solid, i));
-  const double fscale = r->solid ? 1e-6 * kmin * pow(r->p->spacing, r->dim - 1) : 0.0;
+  const double fscale = force_scale(r);
   const double tiny = 1e-9 * s->time.step;
   const int debug_steps = getenv("PERIPORO_DEBUG_STEPS") != NULL; /* say why steps are cut */
 #define LOOP_STATE()                                                                     \

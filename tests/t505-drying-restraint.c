@@ -477,7 +477,9 @@ static void flux_2d(void) {
            sm.broken, sm.wall, umax, stmax);
     CHECK(sm.broken == 0, "2D restrained flux kinematic: %g bonds broken", sm.broken);
     CHECK(stmax > S_CR, "the restrained run dried too little (%g)", stmax);
-    CHECK(umax <= 1e-9 * stmax * L, "the restrained core moved by %g m", umax);
+    /* zero up to Newton's floor (a residual below the force of a 1e-9 strain is converged):
+     * 10x that strain over L, under 3e-6 of the free shrinkage stmax L */
+    CHECK(umax <= 1e-8 * L, "the restrained core moved by %g m", umax);
     free(P.v);
   }
 }
