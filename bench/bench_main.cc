@@ -296,8 +296,9 @@ void BM_flow_conductivity_bar3d(benchmark::State &state) {
     pp_flow_update_conductivity(bf.flow, bf.p.data(), nullptr, nullptr, nullptr, 0.5);
     benchmark::DoNotOptimize(bf.flow->chat);
   }
+  // per bond: partner (4 B), fixed geometric part read (8 B), conductance written (8 B)
   const double nb = static_cast<double>(bf.bonds);
-  bond_counters(state, nb, nb * 13.0 + static_cast<double>(bf.p.size()) * 24.0);
+  bond_counters(state, nb, nb * 20.0 + static_cast<double>(bf.p.size()) * 24.0);
 }
 
 void BM_flow_matrix_bar3d(benchmark::State &state) {

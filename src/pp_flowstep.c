@@ -281,8 +281,11 @@ void pp_flowstep_initial_q(const pp_flowstep *f, double *q) {
 /* Stage-2 residual at the current pr, into R (free DOFs); returns Σ|R|. */
 static double residual_into(pp_flowstep *f, double *R) {
   const pp_points *p = f->p;
-  double sum = 0;
-  for (pp_idx i = 0; i < f->n; ++i) {
+  const pp_idx n = f->n;
+  /* per point in parallel (the retention curve's powers), summed in DOF order: the same sum
+   * at any thread count */
+#pragma omp parallel for default(none) shared(f, p, n, R) schedule(static)
+  for (pp_idx i = 0; i < n; ++i) {
     int32_t r = f->dof[i];
     if (r < 0) continue;
     f->Sr[i] = pp_fluid_saturation(&f->ret, f->pr[i]);
@@ -290,13 +293,13 @@ static double residual_into(pp_flowstep *f, double *R) {
       R[r] = 0.0;
       continue;
     }
-    double v = p->vol[i] * (f->phi * (f->Sr[i] - f->Srn[i]) +
-                            f->phi * f->Srn[i] * (f->pr[i] - f->pn[i]) / f->Kw +
-                            f->Srn[i] * (f->th[i] - f->thn[i]) + Lterm(f, i) * (f->pr[i] - f->pstar[i]) -
-                            f->dt * (f->Q[i] + f->sink[i]));
-    R[r] = v;
-    sum += fabs(v);
+    R[r] = p->vol[i] * (f->phi * (f->Sr[i] - f->Srn[i]) +
+                        f->phi * f->Srn[i] * (f->pr[i] - f->pn[i]) / f->Kw +
+                        f->Srn[i] * (f->th[i] - f->thn[i]) + Lterm(f, i) * (f->pr[i] - f->pstar[i]) -
+                        f->dt * (f->Q[i] + f->sink[i]));
   }
+  double sum = 0;
+  for (int64_t r = 0; r < f->ndof; ++r) sum += fabs(R[r]);
   return sum;
 }
 
@@ -399,8 +402,10 @@ static int gmres_step(pp_flowstep *f, int *iters) {
  * their diagonal (their update is zero). */
 static void matrix(pp_flowstep *f) {
   const pp_points *p = f->p;
+  const pp_idx n = f->n;
   for (int64_t k = 0; k < f->A.nnz; ++k) f->J.val[k] = f->dt * f->A.val[k];
-  for (pp_idx i = 0; i < f->n; ++i) {
+#pragma omp parallel for default(none) shared(f, p, n) schedule(static)
+  for (pp_idx i = 0; i < n; ++i) {
     int32_t r = f->dof[i];
     if (r < 0) continue;
     f->hdof[r] = f->held[i];

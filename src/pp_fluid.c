@@ -171,6 +171,7 @@ void pp_flow_destroy(pp_flow **pf) {
   free(f->aperture);
   free(f->fracpt);
   free(f->chat);
+  free(f->geo);
   free(f);
   *pf = NULL;
 }
@@ -181,30 +182,21 @@ void pp_flow_destroy(pp_flow **pf) {
  */
 static void conductances(pp_flow *f) {
   const pp_bonds *b = f->b;
-  const pp_points *p = f->p;
   const pp_idx n = f->n;
-  const double dim = (double)f->dim;
   const double kw_rg = f->par.conductivity / (f->par.water_density * f->par.gravity);
   const double inv12mu = f->aperture ? 1.0 / (12.0 * f->par.viscosity) : 0.0;
-  const double *kr = f->kr, *mf = f->mf, *ap = f->aperture;
+  const double *kr = f->kr, *ap = f->aperture, *geo = f->geo;
   const uint8_t *fp = f->fracpt, *broken = f->broken;
   double *chat = f->chat;
 #pragma omp parallel for default(none) \
-    shared(b, p, n, dim, kw_rg, inv12mu, kr, mf, ap, fp, broken, chat) schedule(static)
+    shared(b, n, kw_rg, inv12mu, kr, ap, fp, broken, geo, chat) schedule(static)
   for (pp_idx i = 0; i < n; ++i) {
-    const int64_t k0 = b->ptr[i], k1 = b->ptr[i + 1];
-    /* a non-porous point (or a porous one without porous partners) carries no flow */
-    if (!porous(p, i) || mf[i] <= 0) {
-      for (int64_t k = k0; k < k1; ++k) chat[k] = 0.0;
-      continue;
-    }
-    const double imf_i = 1.0 / mf[i];
-    for (int64_t k = k0; k < k1; ++k) {
-      const pp_idx j = b->j[k];
-      if (!porous(p, j) || mf[j] <= 0) { /* impermeable partner: no flow */
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      if (geo[k] == 0.0) { /* no flow: a non-porous end, or one without porous partners */
         chat[k] = 0.0;
         continue;
       }
+      const pp_idx j = b->j[k];
       /* harmonic mean of the two ends, 0 if both are 0; 2 (k_i k_j) is commutative */
       const double ksum = kr[i] + kr[j];
       const double krij = ksum > 0 ? 2.0 * (kr[i] * kr[j]) / ksum : 0.0;
@@ -214,10 +206,27 @@ static void conductances(pp_flow *f) {
         const double abar = 0.5 * (ap[i] + ap[j]);
         kh = fmax(kh, krij * abar * abar * inv12mu);
       }
-      /* c_ij / x = d k̂ (1/m_f,i + 1/m_f,j) / x: the sum commutes, x is the same both ways */
-      chat[k] = dim * kh * (imf_i + 1.0 / mf[j]) / pp_bond_len(b, k);
+      chat[k] = kh * geo[k];
     }
   }
+}
+
+/* The fixed part of ĉ: c_ij / x = d k̂ (1/m_f,i + 1/m_f,j) / x; the sum commutes and x is the
+ * same both ways, so geo[b] == geo[mirror[b]]. */
+static void geometry(pp_flow *f) {
+  const pp_bonds *b = f->b;
+  const pp_points *p = f->p;
+  const pp_idx n = f->n;
+  const double dim = (double)f->dim;
+  const double *mf = f->mf;
+  double *geo = f->geo;
+#pragma omp parallel for default(none) shared(b, p, n, dim, mf, geo) schedule(static)
+  for (pp_idx i = 0; i < n; ++i)
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      const pp_idx j = b->j[k];
+      const int flows = porous(p, i) && mf[i] > 0 && porous(p, j) && mf[j] > 0;
+      geo[k] = flows ? dim * (1.0 / mf[i] + 1.0 / mf[j]) / pp_bond_len(b, k) : 0.0;
+    }
 }
 
 /*
@@ -255,6 +264,7 @@ int pp_flow_create(const pp_points *p, const pp_bonds *b, const pp_flow_params *
   PP_TRY(rc, pp_alloc(cap, sizeof(double), (void **)&f->mf, "flow weighted volumes"));
   PP_TRY(rc, pp_alloc(cap, sizeof(double), (void **)&f->kr, "relative conductivities"));
   PP_TRY(rc, pp_alloc((size_t)b->nbonds, sizeof(double), (void **)&f->chat, "bond conductances"));
+  PP_TRY(rc, pp_alloc((size_t)b->nbonds, sizeof(double), (void **)&f->geo, "bond conductances"));
   if (fracture_flow) {
     PP_TRY(rc, pp_alloc(cap, sizeof(double), (void **)&f->aperture, "fracture widths"));
     PP_TRY(rc, pp_alloc(cap, 1, (void **)&f->fracpt, "fracture points"));
@@ -274,6 +284,7 @@ int pp_flow_create(const pp_points *p, const pp_bonds *b, const pp_flow_params *
     mf[i] = m;
     kr[i] = porous(p, i) ? 1.0 : 0.0;
   }
+  geometry(f);
   conductances(f); /* a usable state before the first update: saturated, no fracture */
   *out = f;
   return 0;

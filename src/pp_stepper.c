@@ -1190,9 +1190,14 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
     pp_idx dp_at = -1;
     if (r->solid) pp_solid_damage(r->solid, r->zeta);
     const double dprel = r->fs ? pp_flowstep_change(r->fs, r->solid ? r->zeta : NULL, &dp_at) : 0.0;
-    if (debug_steps && dp_at >= 0)
-      fprintf(stderr, "periporo: step %lld: pressure change %.3g at point %lld, %d passes\n",
-              (long long)step + 1, dprel, (long long)dp_at, r->passes);
+    if (debug_steps && dp_at >= 0) {
+      const pp_flowstep_stats fs = pp_flowstep_get_stats(r->fs);
+      fprintf(stderr,
+              "periporo: step %lld: pressure change %.3g at point %lld, %d passes, flow %lld "
+              "iterations, %lld Krylov in all\n",
+              (long long)step + 1, dprel, (long long)dp_at, r->passes,
+              (long long)fs.total_iterations, (long long)fs.krylov_iterations);
+    }
     if (r->fs) {
       pp_flowstep_accept(r->fs);
       pp_flowstep_stats fst = pp_flowstep_get_stats(r->fs);

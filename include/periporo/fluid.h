@@ -87,6 +87,8 @@ typedef struct {
   double *aperture;/**< fracture width a_f,i, m (NULL unless fracture flow is on) */
   uint8_t *fracpt; /**< 1 for a fracture point (NULL unless fracture flow is on) */
   double *chat;    /**< per bond: c_ij / x, 0 where no flow; chat[b] == chat[mirror[b]] */
+  double *geo;     /**< per bond: d (1/m_f,i + 1/m_f,j) / x, the part of ĉ fixed for the run
+                        (0 where no flow); geo[b] == geo[mirror[b]] */
   const uint8_t *broken; /**< bond states given to the last update (not owned; the fracture
                               condition of pp_flow_rate_ref reads it), NULL if none */
 } pp_flow;
