@@ -670,6 +670,38 @@ void pp_solid_damage(const pp_solid *s, double *zeta) {
   }
 }
 
+/* Union–find root with path halving. */
+static pp_idx crack_root(pp_idx *lab, pp_idx i) {
+  while (lab[i] != i) {
+    lab[i] = lab[lab[i]];
+    i = lab[i];
+  }
+  return i;
+}
+
+int64_t pp_solid_cracks(const pp_solid *s, const double *zeta, double threshold, pp_idx *lab) {
+  const pp_bonds *b = s->b;
+  const pp_idx n = s->n;
+  const double reach = 1.01 * sqrt((double)s->dim) * b->spacing;
+  for (pp_idx i = 0; i < n; ++i) lab[i] = zeta[i] >= threshold ? i : -1;
+  for (pp_idx i = 0; i < n; ++i) {
+    if (lab[i] < 0) continue;
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      const pp_idx j = b->j[k];
+      if (j < i || lab[j] < 0 || pp_bond_len(b, k) > reach) continue;
+      const pp_idx ri = crack_root(lab, i), rj = crack_root(lab, j);
+      if (ri != rj) lab[ri > rj ? ri : rj] = ri < rj ? ri : rj; /* the smaller index leads */
+    }
+  }
+  int64_t count = 0;
+  for (pp_idx i = 0; i < n; ++i)
+    if (lab[i] >= 0) {
+      lab[i] = crack_root(lab, i);
+      count += lab[i] == i;
+    }
+  return count;
+}
+
 int64_t pp_solid_intact(const pp_solid *s, pp_idx i) {
   int64_t c = 0;
   for (int64_t k = s->b->ptr[i]; k < s->b->ptr[i + 1]; ++k) c += intact(s, k);

@@ -86,8 +86,9 @@ typedef struct {
   uint8_t *porous_mask;
   /* curves for the pictures: time, main region's reaction and displacement along the load,
    * water mass; grown per accepted step */
-  double *cv_t, *cv_r, *cv_d, *cv_w;
+  double *cv_t, *cv_r, *cv_d, *cv_w, *cv_c; /* cv_c: cracks (with fracture) */
   size_t ncv, capcv;
+  int cracks_on; /* fracture: count the cracks per step (history, curve, summary) */
 } run;
 
 /* ------------------------------------------------------------------ callbacks */
@@ -365,6 +366,12 @@ static int write_curves(run *r) {
     PP_CALL(pp_picture_curves(path, &sw, 1, "water mass", "time (s)",
                               r->dim == 2 ? "water (kg/m)" : "water (kg)"));
   }
+  if (r->cracks_on) {
+    pp_series sc = {r->cv_t, r->cv_c, (int)r->ncv, "cracks"};
+    snprintf(path, sizeof path, "%s/cracks.png", r->dir);
+    PP_CALL(pp_picture_curves(path, &sc, 1, "cracks (connected fracture points)", "time (s)",
+                              "cracks"));
+  }
   return 0;
 }
 
@@ -373,8 +380,8 @@ static int record_curves(run *r, double t) {
   if (!r->s->output.pictures) return 0;
   if (r->ncv == r->capcv) {
     size_t cap = r->capcv ? 2 * r->capcv : 1024;
-    double **a[4] = {&r->cv_t, &r->cv_r, &r->cv_d, &r->cv_w};
-    for (int k = 0; k < 4; ++k) {
+    double **a[5] = {&r->cv_t, &r->cv_r, &r->cv_d, &r->cv_w, &r->cv_c};
+    for (int k = 0; k < 5; ++k) {
       double *nv = realloc(*a[k], cap * sizeof(double));
       PP_CHECK(nv != NULL, PP_ERR_NOMEM, "out of memory recording the curves");
       *a[k] = nv;
@@ -398,6 +405,7 @@ static int record_curves(run *r, double t) {
   r->cv_r[r->ncv] = rr;
   r->cv_d[r->ncv] = 1e3 * along;
   r->cv_w[r->ncv] = r->water_mass;
+  r->cv_c[r->ncv] = (double)r->res->cracks;
   r->ncv++;
   return 0;
 }
@@ -517,6 +525,7 @@ static int open_history(run *r) {
   PP_CHECK(r->hist != NULL, PP_ERR_IO, "cannot write %s; check the output folder", path);
   fprintf(r->hist, "step,time,dt,newton_mech,newton_flow,resolves,bonds_broken,damage_max,"
                    "water_mass,wall_s");
+  if (r->cracks_on) fprintf(r->hist, ",cracks");
   const char *ax = "xyz";
   for (int pass = 0; pass < 2; ++pass) {
     if (pass == 0 && r->main_load < 0) continue;
@@ -554,6 +563,7 @@ static int write_history(run *r, int64_t step, double t, double dt, int its, int
                          int64_t broken, double dmax, double wall) {
   fprintf(r->hist, "%lld,%.17g,%.17g,%d,%d,%d,%lld,%.17g,%.17g,%.6f", (long long)step, t, dt, its,
           r->flow_its, resolves, (long long)broken, dmax, r->water_mass, wall);
+  if (r->cracks_on) fprintf(r->hist, ",%lld", (long long)r->res->cracks);
   double re[3], di[3];
   for (int pass = 0; pass < 2; ++pass) {
     if (pass == 0 && r->main_load < 0) continue;
@@ -678,6 +688,12 @@ static double force_scale(const run *r) {
   if (r->solid->kfac)
     for (pp_idx i = 0; i < r->n; ++i) kmin = fmin(kmin, pp_solid_kappa(r->solid, i));
   return 1e-6 * kmin * pow(r->p->spacing, r->dim - 1);
+}
+
+/* Cracks from the current damage (r->zeta), into the run's result; r->work is the scratch. */
+static void count_cracks(run *r) {
+  r->res->cracks = pp_solid_cracks(r->solid, r->zeta, r->s->mat.fracture.damage_threshold,
+                                   (pp_idx *)r->work);
 }
 
 /* Try the step to t; on failure leave everything as it was (caller restores u). */
@@ -808,6 +824,7 @@ static int state_parts(run *r, ck_run *cr, pp_run_result *res, pp_state_part *pt
     pt[k++] = (pp_state_part){"curves.r", r->cv_r, cb};
     pt[k++] = (pp_state_part){"curves.d", r->cv_d, cb};
     pt[k++] = (pp_state_part){"curves.w", r->cv_w, cb};
+    pt[k++] = (pp_state_part){"curves.c", r->cv_c, cb};
   }
   if (r->solid) {
     pt[k++] = (pp_state_part){"solid.q", r->solid->q, (size_t)r->n * sizeof(double)};
@@ -885,8 +902,8 @@ static int restore_checkpoint(run *r, const pp_checkpoint *ck, ck_run *cr) {
   memcpy(cr, d, sizeof *cr);
   /* the curves are grown to the checkpoint's length before their parts are copied */
   if (r->s->output.pictures && cr->ncv > 0) {
-    double **a[4] = {&r->cv_t, &r->cv_r, &r->cv_d, &r->cv_w};
-    for (int k = 0; k < 4; ++k)
+    double **a[5] = {&r->cv_t, &r->cv_r, &r->cv_d, &r->cv_w, &r->cv_c};
+    for (int k = 0; k < 5; ++k)
       PP_CALL(pp_alloc((size_t)cr->ncv + 1024, sizeof(double), (void **)a[k], "curves"));
     r->capcv = (size_t)cr->ncv + 1024;
   }
@@ -944,6 +961,7 @@ static void run_free(run *r) {
   free(r->cv_r);
   free(r->cv_d);
   free(r->cv_w);
+  free(r->cv_c);
 }
 
 static int setup(run *r) {
@@ -952,6 +970,7 @@ static int setup(run *r) {
   if (s->physics.mechanics) {
     PP_CALL(pp_solid_create(r->p, r->b, s->mat.bulk_modulus, s->mat.shear_modulus,
                             s->physics.fracture, &r->solid));
+    r->cracks_on = r->solid->state != NULL;
     int scaled = 0;
     for (int k = 0; k < s->nboxes; ++k) scaled |= s->boxes[k].stiffness_factor != 1.0;
     if (scaled) { /* only then: a uniform body keeps no factors */
@@ -1114,6 +1133,10 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
     PP_TRY(rc, write_fields(r, 0.0));
     PP_TRY(rc, write_probes(r, 0.0));
     res->wall_output += pp_wtime() - t0;
+    if (r->cracks_on) { /* pre-cracks count from the start */
+      pp_solid_damage(r->solid, r->zeta);
+      count_cracks(r);
+    }
   }
   const double fscale = force_scale(r);
   const double tiny = 1e-9 * s->time.step;
@@ -1217,6 +1240,7 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
     double dmax = 0;
     for (pp_idx i = 0; i < r->n; ++i) dmax = fmax(dmax, r->zeta[i]);
     res->damage_max = dmax;
+    if (r->cracks_on && broken > 0) count_cracks(r);
     PP_TRY(rc, write_history(r, step, t, h, its, resolves, broken, dmax, pp_wtime() - w0));
     PP_TRY(rc, record_curves(r, t));
     if (next_out < s->output.ntimes && fabs(s->output.times[next_out] - t) <= tiny) {

@@ -15,6 +15,7 @@ quick_tests = [
   't402-solid-elastic',
   't406-solid-biaxial',
   't408-broken-fluid-force',
+  't409-solid-cracks',
   't501-fluid-retention',
   't502-fluid-flow',
   't601-picture',

@@ -179,6 +179,15 @@ void pp_solid_uniaxial_moduli(const pp_solid *s, pp_idx i, double *E, double *nu
 /** Intact-bond count of point i. */
 int64_t pp_solid_intact(const pp_solid *s, pp_idx i);
 
+/**
+ * Cracks: the connected sets of fracture points (ζ_i ≥ threshold), two fracture points being
+ * connected when a bond no longer than the lattice's cell diagonal (√d Δ, within 1 %) joins
+ * them.  `lab` is n entries of scratch; on return it holds each fracture point's crack label
+ * (a point index, the same for the whole crack) and −1 elsewhere.  Serial and in point order:
+ * the same count at any thread count.
+ */
+int64_t pp_solid_cracks(const pp_solid *s, const double *zeta, double threshold, pp_idx *lab);
+
 #ifdef __cplusplus
 }
 #endif

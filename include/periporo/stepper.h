@@ -52,6 +52,7 @@ typedef struct {
   int64_t nnz_matrix, nnz_factor;
   double t_end;       /**< simulated time reached, s */
   double damage_max;
+  int64_t cracks;     /**< cracks at the end (pp_solid_cracks; 0 without fracture) */
   double wall_total, wall_assembly, wall_factorise, wall_solve, wall_residual, wall_output;
   int outputs;        /**< field files written */
   int started;        /**< the output folder was created and files written */

@@ -284,6 +284,8 @@ static char *summary_text(const pp_scene *s, const pp_model *m, const pp_run_res
   }
   pp_json_key(&j, "damage_max");
   pp_json_num(&j, r->damage_max);
+  pp_json_key(&j, "cracks");
+  pp_json_num(&j, (double)r->cracks);
   pp_json_key(&j, "flow_iterations");
   pp_json_int(&j, r->flow_iterations);
   pp_json_key(&j, "flow_factorisations");
