@@ -580,15 +580,13 @@ int pp_flowstep_state(pp_flowstep *f, pp_state_part *parts) {
   return k;
 }
 
-double pp_flowstep_split_gap(const pp_flowstep *f, double *dpmax, double *pmax) {
-  double g = 0, c = 0, a = 0;
+double pp_flowstep_split_gap(const pp_flowstep *f, double *dpmax) {
+  double g = 0, c = 0;
   for (pp_idx i = 0; i < f->n; ++i)
     if (porous(f, i)) {
       g = fmax(g, fabs(f->pr[i] - f->pstar[i]));
       c = fmax(c, fabs(f->pr[i] - f->pn[i]));
-      a = fmax(a, fabs(f->pr[i]));
     }
   if (dpmax) *dpmax = c;
-  if (pmax) *pmax = a;
   return g;
 }

@@ -31,8 +31,6 @@
 #define SPLIT_ONE_FS 0.05  /* fixed_stress: one pass is enough when |p − p*| ≤ this × max |p − p_n| */
 #define SPLIT_TOL_FS 1e-2  /* fixed_stress: otherwise passes until |p − p*| ≤ this × max |p − p_n| */
 #define SPLIT_TOL_IT 1e-4  /* iterated: the same, tight */
-#define SPLIT_FLOOR_FS 1e-4 /* fixed_stress: and never below this × max |p| (a lag, not a drift:
-                             * the next step's stage 1 starts from stage 2's p) */
 #define GRAVITY 9.81       /* m/s² (MODEL.md constants) */
 
 typedef struct {
@@ -745,14 +743,15 @@ static int try_step(run *r, double t, double fscale, int follow_cascade, int *it
     if (!passes) return 0;
     /* ---- fixed-stress passes: while stage 1 ran at a pressure too far from the solved one,
      * repeat both stages with stage 1 at the last p (one pass where the split is accurate) */
-    double dpmax = 0, pmax = 0;
-    const double gap = pp_flowstep_split_gap(r->fs, &dpmax, &pmax);
+    double dpmax = 0;
+    const double gap = pp_flowstep_split_gap(r->fs, &dpmax);
     /* one pass where the split is accurate (weakly coupled, unsaturated soil: the gap is a few
      * per cent of the step's change), passes to a tight gap where it is not (saturated soil
      * with stiff water: the first gap is most of the change) */
     const double tol = pass == 0 && cpl == PP_COUPLING_FIXED_STRESS ? SPLIT_ONE_FS : split_tol;
-    const double floor_pa = cpl == PP_COUPLING_FIXED_STRESS ? SPLIT_FLOOR_FS * pmax : 0.0;
-    if (gap <= fmax(fmax(ITER_TOL_PA, floor_pa), tol * dpmax)) return 0;
+    /* no floor relative to the pressure level: where the passes contract slowly (Terzaghi
+     * at 0.1 s steps, patterns the skeleton does not see) a small gap is not a small error */
+    if (gap <= fmax(ITER_TOL_PA, tol * dpmax)) return 0;
     if (pass >= ITER_MAX)
       return pp_error_set(PP_ERR_NUMERIC, __FILE__, __LINE__, __func__,
                           "the fixed-stress passes did not converge in %d (|p - p*| = %.3g Pa, "

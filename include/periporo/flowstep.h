@@ -113,10 +113,9 @@ void pp_flowstep_initial_q(const pp_flowstep *f, double *q);
 
 /**
  * Largest |p − p*| over porous points of the step (the split's gap: zero once stage 1 ran at
- * the pressure stage 2 found); dpmax (optional) gets the largest |p − p_n|, pmax (optional)
- * the largest |p|.
+ * the pressure stage 2 found); dpmax (optional) gets the largest |p − p_n|.
  */
-double pp_flowstep_split_gap(const pp_flowstep *f, double *dpmax, double *pmax);
+double pp_flowstep_split_gap(const pp_flowstep *f, double *dpmax);
 
 pp_flowstep_stats pp_flowstep_get_stats(const pp_flowstep *f);
 
