@@ -1060,8 +1060,8 @@ static int setup(run *r) {
   /* with flow the undrained stiffening makes the tangent depend on u (and on the step) */
   /* absolute floor: a residual below the force of a 1e-9 strain on one point's bonds is
    * converged whatever the first residual was (a step whose load changed by a few Pa would
-   * otherwise ask for round-off: the residual left is not carried, the next step's Newton
-   * starts from the exact residual) */
+   * otherwise ask for round-off; what is left is a lag, not a drift: the next step's Newton
+   * starts from the exact residual, this one's remainder included) */
   pp_newton_opts opts = {s->solver.tolerance, 1e-3 * force_scale(r), s->solver.max_iterations,
                          s->solver.reuse_factor, s->solver.pcg_max_iterations, r->fs != NULL,
                          s->physics.fracture};
