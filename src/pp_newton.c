@@ -48,8 +48,6 @@ struct pp_newton {
   int have_factor;   /* a factor exists (maybe of older values) */
   int factor_current;/* the factor is of K's current values */
   double dscale;     /* diagonal given to held rows */
-  double mn_extra;      /* modified Newton: solves a kept tangent added (each iteration after
-                         * a solve's second) since the last factorisation, in flops */
   double pcg_extra;     /* CG cost beyond one direct solve since the last factorisation, in
                            solve-rate flops (see linear_solve) */
   double *F, *r, *du;
@@ -373,7 +371,6 @@ void pp_newton_reset(pp_newton *nw) {
   pp_newton_invalidate(nw);
   nw->have_factor = 0;
   nw->pcg_extra = 0;
-  nw->mn_extra = 0;
 }
 
 int pp_newton_state(pp_newton *nw, pp_state_part *parts) {
@@ -556,7 +553,6 @@ static int factorise(pp_newton *nw) {
   nw->have_factor = 1;
   nw->factor_current = 1;
   nw->pcg_extra = 0;
-  nw->mn_extra = 0;
   nw->st.factorisations++;
   return 0;
 }
@@ -646,17 +642,6 @@ int pp_newton_solve(pp_newton *nw, double *u, double fscale) {
     /* a tangent that depends on u is kept while it still converges fast (modified Newton:
      * the residual is exact, so the answer is the same), refreshed when it does not */
     if (nw->opts.refresh && nrm > REFRESH_CONTRACTION * prev) pp_newton_invalidate(nw);
-    /* ... and refactorised once the iterations it adds have cost a factorisation (rent or
-     * buy: a tangent 5 % off converges at 0.05 an iteration, never slow enough for the rule
-     * above, and costs several solves a step for as long as it is kept) */
-    if (nw->opts.refresh && it >= 2 && nw->tangent_valid && nw->factor_current) {
-      const pp_chol_stats cs = pp_chol_get_stats(nw->chol);
-      nw->mn_extra += cost_direct(&cs);
-      if (nw->mn_extra > cost_factorise(&cs)) {
-        pp_newton_invalidate(nw);
-        nw->pcg_extra = INFINITY; /* buy: factorise the new tangent, no CG on the old factor */
-      }
-    }
     prev = nrm;
     PP_CALL(linear_solve(nw));
     for (size_t k = 0; k < nd; ++k) {
