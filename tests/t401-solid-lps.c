@@ -21,38 +21,16 @@
 #endif
 
 #include "check.h"
+#include "solid_fixture.h"
 #include "periporo/bonds.h"
 #include "periporo/cells.h"
 #include "periporo/points.h"
 #include "periporo/solid.h"
 
-static double urand(unsigned long long *s) {
-  *s = *s * 6364136223846793005ULL + 1442695040888963407ULL;
-  return (double)(*s >> 11) / 9007199254740992.0 * 2.0 - 1.0;
-}
-
-typedef struct {
-  pp_points *p;
-  pp_cells *c;
-  pp_bonds *b;
-  pp_solid *s;
-} fixture;
-
+/* A side^dim block at Δ = 1 mm, horizon 3.05 Δ (fx->s is NULL on failure). */
 static void setup(fixture *fx, int dim, int side, pp_partial_volume pv) {
-  const double h = 1e-3, horizon = 3.05 * h;
-  pp_idx ns[3] = {side, side, side};
-  memset(fx, 0, sizeof *fx);
-  CHECK(pp_points_block(dim, ns, h, &fx->p) == 0, "block");
-  CHECK(pp_cells_renumber(fx->p, pp_bonds_radius(horizon, h, pv), &fx->c) == 0, "cells");
-  CHECK(pp_bonds_build(fx->p, fx->c, horizon, pv, NULL, 0, &fx->b) == 0, "bonds");
-  CHECK(pp_solid_create(fx->p, fx->b, 2.2e6, 1.67e6, 1, &fx->s) == 0, "solid");
-}
-
-static void teardown(fixture *fx) {
-  pp_solid_destroy(&fx->s);
-  pp_bonds_destroy(&fx->b);
-  pp_cells_destroy(&fx->c);
-  pp_points_destroy(&fx->p);
+  const pp_idx ns[3] = {side, side, side};
+  fixture_make(fx, dim, ns, 1e-3, 3.05e-3, pv, 1, NULL);
 }
 
 static int interior(const pp_points *p, pp_idx i, double margin, double L) {
@@ -65,7 +43,7 @@ static void patch(int dim, int side) {
   fixture fx;
   setup(&fx, dim, side, PP_PARTIAL_NONE);
   if (!fx.s) {
-    teardown(&fx);
+    fixture_free(&fx);
     return;
   }
   const pp_points *p = fx.p;
@@ -111,7 +89,7 @@ static void patch(int dim, int side) {
   CHECK(fbig <= 1e-10 * scale, "rigid motion gives force %g (scale %g)", fbig, scale);
   free(u);
   free(f);
-  teardown(&fx);
+  fixture_free(&fx);
 }
 
 /* Random u and q, some broken bonds, partial volumes: fast vs _ref, 1 vs 2 threads. */
@@ -119,7 +97,7 @@ static void oracle(int dim, int side) {
   fixture fx;
   setup(&fx, dim, side, PP_PARTIAL_LINEAR);
   if (!fx.s) {
-    teardown(&fx);
+    fixture_free(&fx);
     return;
   }
   const pp_points *p = fx.p;
@@ -157,7 +135,7 @@ static void oracle(int dim, int side) {
   CHECK(err <= 1e-12 * fbig, "kernel vs _ref: %g of %g", err, fbig);
   CHECK(terr <= 1e-12 * 1e-3, "dilatation vs _ref: %g", terr);
   free(u), free(f1), free(f2), free(fr), free(th), free(q);
-  teardown(&fx);
+  fixture_free(&fx);
 }
 
 /* Dense tangent from full rows; symmetry and K v = −(F(u+v) − F(u)). */
@@ -165,7 +143,7 @@ static void tangent(int dim, int side, pp_partial_volume pv) {
   fixture fx;
   setup(&fx, dim, side, pv);
   if (!fx.s) {
-    teardown(&fx);
+    fixture_free(&fx);
     return;
   }
   const pp_points *p = fx.p;
@@ -229,7 +207,7 @@ static void tangent(int dim, int side, pp_partial_volume pv) {
   CHECK(err <= 1e-9 * ref, "K v vs -(F(u+v) - F(u)): %g of %g", err, ref);
   free(u), free(v), free(w), free(f0), free(f1), free(K), free(pos), free(blocks), free(q);
   pp_csr_free(&pat);
-  teardown(&fx);
+  fixture_free(&fx);
 }
 
 int main(void) {

@@ -43,6 +43,7 @@
 #endif
 
 #include "check.h"
+#include "solid_fixture.h"
 #include "solid_problem.h"
 #include "periporo/bonds.h"
 #include "periporo/cells.h"
@@ -53,40 +54,6 @@
 
 static const double H = 1e-3, RATIO = 3.05;
 static const double SR = 0.8, P = -50e3, P0 = -18e3; /* w = −S_r p = 40 kPa, q = 22 kPa */
-
-static double urand(unsigned long long *s) {
-  *s = *s * 6364136223846793005ULL + 1442695040888963407ULL;
-  return (double)(*s >> 11) / 9007199254740992.0 * 2.0 - 1.0;
-}
-
-typedef struct {
-  pp_points *p;
-  pp_cells *c;
-  pp_bonds *b;
-  pp_solid *s;
-} fixture;
-
-/* A block of ns points; `lattice` = 0 gives a cloud without length classes (generic path). */
-static int setup(fixture *fx, int dim, const pp_idx ns[3], pp_partial_volume pv, int lattice,
-                 const pp_crack *crack) {
-  const double horizon = RATIO * H;
-  memset(fx, 0, sizeof *fx);
-  CHECK(pp_points_block(dim, ns, H, &fx->p) == 0, "block");
-  if (!fx->p) return 1;
-  if (!lattice) fx->p->lattice = false;
-  CHECK(pp_cells_renumber(fx->p, pp_bonds_radius(horizon, H, pv), &fx->c) == 0, "cells");
-  CHECK(pp_bonds_build(fx->p, fx->c, horizon, pv, crack, crack ? 1 : 0, &fx->b) == 0, "bonds");
-  if (!fx->b) return 1;
-  CHECK(pp_solid_create(fx->p, fx->b, 2.2e6, 1.67e6, 1, &fx->s) == 0, "solid");
-  return fx->s ? 0 : 1;
-}
-
-static void teardown(fixture *fx) {
-  pp_solid_destroy(&fx->s);
-  pp_bonds_destroy(&fx->b);
-  pp_cells_destroy(&fx->c);
-  pp_points_destroy(&fx->p);
-}
 
 static void break_pair(pp_solid *s, int64_t k) {
   s->state[k] |= PP_BOND_BROKEN;
@@ -140,8 +107,8 @@ static void drop_vs_precrack(int dim, int side, int lattice) {
     cr.c[0] = 0, cr.c[1] = 0, cr.c[2] = L + 2 * H;
   }
   fixture fb, fc;
-  int bad = setup(&fb, dim, ns, PP_PARTIAL_NONE, lattice, NULL);
-  bad |= setup(&fc, dim, ns, PP_PARTIAL_NONE, lattice, &cr);
+  int bad = fixture_make(&fb, dim, ns, H, RATIO * H, PP_PARTIAL_NONE, lattice, NULL);
+  bad |= fixture_make(&fc, dim, ns, H, RATIO * H, PP_PARTIAL_NONE, lattice, &cr);
   if (bad) goto done;
   const pp_points *p = fb.p;
   const pp_idx n = p->n;
@@ -190,8 +157,8 @@ static void drop_vs_precrack(int dim, int side, int lattice) {
   CHECK(err <= 1e-14 * big, "drop vs pre-crack: %g of %g", err, big);
   free(q), free(u), free(f1), free(f2);
 done:
-  teardown(&fb);
-  teardown(&fc);
+  fixture_free(&fb);
+  fixture_free(&fc);
 }
 
 /* ------------------------------------------------------------------ (b) keep: closed forms */
@@ -201,7 +168,7 @@ static void keep_closed_form(int dim, int side, int lattice) {
   const double L = side * H, xc = L / 2, delta = RATIO * H, wt = -SR * P;
   fixture fx;
   pp_solid *sd = NULL, *si = NULL; /* the same body: drop, and intact */
-  if (setup(&fx, dim, ns, PP_PARTIAL_NONE, lattice, NULL)) goto done;
+  if (fixture_make(&fx, dim, ns, H, RATIO * H, PP_PARTIAL_NONE, lattice, NULL)) goto done;
   CHECK(pp_solid_create(fx.p, fx.b, 2.2e6, 1.67e6, 1, &sd) == 0, "solid");
   CHECK(pp_solid_create(fx.p, fx.b, 2.2e6, 1.67e6, 1, &si) == 0, "solid");
   if (!sd || !si) goto done;
@@ -283,7 +250,7 @@ static void keep_closed_form(int dim, int side, int lattice) {
 done:
   pp_solid_destroy(&sd);
   pp_solid_destroy(&si);
-  teardown(&fx);
+  fixture_free(&fx);
 }
 
 /* ------------------------------------------------------------------ (c) _ref, threads */
@@ -292,7 +259,7 @@ static void oracle_keep(int dim, int side, pp_partial_volume pv, int lattice) {
   pp_idx ns[3] = {side, side, side};
   fixture fx;
   pp_solid *sd = NULL; /* the same body under drop */
-  if (setup(&fx, dim, ns, pv, lattice, NULL)) goto done;
+  if (fixture_make(&fx, dim, ns, H, RATIO * H, pv, lattice, NULL)) goto done;
   CHECK(pp_solid_create(fx.p, fx.b, 2.2e6, 1.67e6, 1, &sd) == 0, "solid");
   if (!sd) goto done;
   const pp_points *p = fx.p;
@@ -346,7 +313,7 @@ static void oracle_keep(int dim, int side, pp_partial_volume pv, int lattice) {
   free(u), free(f1), free(f2), free(fr), free(th), free(q), free(p0), free(fd), free(frd);
 done:
   pp_solid_destroy(&sd);
-  teardown(&fx);
+  fixture_free(&fx);
 }
 
 /* ------------------------------------------------------------------ (d) tangent */
@@ -389,7 +356,7 @@ static void dense_rows(pp_solid *s, const pp_csr *pat, int upper, double *K) {
 static void tangent_keep(int dim, int side, pp_partial_volume pv) {
   pp_idx ns[3] = {side, side, side};
   fixture fx;
-  if (setup(&fx, dim, ns, pv, 1, NULL)) goto done;
+  if (fixture_make(&fx, dim, ns, H, RATIO * H, pv, 1, NULL)) goto done;
   const pp_points *p = fx.p;
   const pp_idx n = p->n;
   const size_t nd = (size_t)n * dim;
@@ -455,7 +422,7 @@ static void tangent_keep(int dim, int side, pp_partial_volume pv) {
   free(z.q0), free(z.g), free(z.h);
   pp_csr_free(&pat);
 done:
-  teardown(&fx);
+  fixture_free(&fx);
 }
 
 /* ------------------------------------------------------------------ (e) sign by Newton */
@@ -473,7 +440,7 @@ static double strip(int dim, int mode, int hook, int *iters) {
   memset(&c, 0, sizeof c);
   pp_newton *nwt = NULL;
   qquad z = {0};
-  if (setup(&fx, dim, ns, PP_PARTIAL_NONE, 1, NULL)) goto done;
+  if (fixture_make(&fx, dim, ns, H, RATIO * H, PP_PARTIAL_NONE, 1, NULL)) goto done;
   const pp_points *p = fx.p;
   const pp_idx n = p->n;
   const size_t nd = (size_t)n * dim;
@@ -517,7 +484,7 @@ static double strip(int dim, int mode, int hook, int *iters) {
   free(presc), free(u), free(q), free(p0), free(z.g), free(z.h);
   pp_csr_free(&c.pat);
 done:
-  teardown(&fx);
+  fixture_free(&fx);
   return gap;
 }
 

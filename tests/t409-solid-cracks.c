@@ -18,38 +18,10 @@
 #include <string.h>
 
 #include "check.h"
-#include "periporo/bonds.h"
-#include "periporo/cells.h"
-#include "periporo/points.h"
-#include "periporo/solid.h"
+#include "solid_fixture.h"
 
 #define H 1e-3
 #define RATIO 3.05
-
-typedef struct {
-  pp_points *p;
-  pp_cells *c;
-  pp_bonds *b;
-  pp_solid *s;
-} fixture;
-
-static int setup(fixture *fx, int dim, const pp_idx ns[3]) {
-  memset(fx, 0, sizeof *fx);
-  CHECK(pp_points_block(dim, ns, H, &fx->p) == 0, "block");
-  if (!fx->p) return 1;
-  CHECK(pp_cells_renumber(fx->p, pp_bonds_radius(RATIO * H, H, PP_PARTIAL_NONE), &fx->c) == 0, "cells");
-  CHECK(pp_bonds_build(fx->p, fx->c, RATIO * H, PP_PARTIAL_NONE, NULL, 0, &fx->b) == 0, "bonds");
-  if (!fx->b) return 1;
-  CHECK(pp_solid_create(fx->p, fx->b, 2.2e6, 1.67e6, 1, &fx->s) == 0, "solid");
-  return fx->s ? 0 : 1;
-}
-
-static void teardown(fixture *fx) {
-  pp_solid_destroy(&fx->s);
-  pp_bonds_destroy(&fx->b);
-  pp_cells_destroy(&fx->c);
-  pp_points_destroy(&fx->p);
-}
 
 /* lattice index of point i along axis a (points sit at (k + 1/2) Δ) */
 static int idx(const pp_points *p, pp_idx i, int a) { return (int)floor(p->x[a][i] / H); }
@@ -57,7 +29,8 @@ static int idx(const pp_points *p, pp_idx i, int a) { return (int)floor(p->x[a][
 int main(void) {
   fixture fx;
   const pp_idx ns3[3] = {20, 6, 6};
-  if (setup(&fx, 3, ns3) != 0) return check_status("t409-solid-cracks");
+  if (fixture_make(&fx, 3, ns3, H, RATIO * H, PP_PARTIAL_NONE, 1, NULL) != 0)
+    return check_status("t409-solid-cracks");
   const pp_idx n = fx.p->n;
   double *zeta = calloc((size_t)n, sizeof *zeta);
   pp_idx *lab = calloc((size_t)n, sizeof *lab);
@@ -109,11 +82,12 @@ int main(void) {
     printf("3D diagonal chain, points %d spacing(s) apart: %lld cracks\n", step, (long long)c);
     CHECK_EQ(c, step == 1 ? 1 : 3); /* the block is 6 deep: 6 points, or 3 */
   }
-  teardown(&fx);
+  fixture_free(&fx);
 
   /* 2D: the same along the square's diagonal */
   const pp_idx ns2[3] = {10, 10, 1};
-  if (setup(&fx, 2, ns2) != 0) return check_status("t409-solid-cracks");
+  if (fixture_make(&fx, 2, ns2, H, RATIO * H, PP_PARTIAL_NONE, 1, NULL) != 0)
+    return check_status("t409-solid-cracks");
   for (int step = 1; step <= 2; ++step) {
     for (pp_idx i = 0; i < fx.p->n; ++i) {
       const int ix = idx(fx.p, i, 0), iy = idx(fx.p, i, 1);
@@ -123,7 +97,7 @@ int main(void) {
     printf("2D diagonal, points %d spacing(s) apart: %lld cracks\n", step, (long long)c);
     CHECK_EQ(c, step == 1 ? 1 : 5);
   }
-  teardown(&fx);
+  fixture_free(&fx);
   free(zeta);
   free(lab);
   return check_status("t409-solid-cracks");
