@@ -86,8 +86,10 @@ typedef struct {
    * water mass; grown per accepted step */
   double *cv_t, *cv_r, *cv_d, *cv_w, *cv_c; /* cv_c: cracks (with fracture) */
   size_t ncv, capcv;
-  int cracks_on; /* fracture: count the cracks per step (history, curve, summary) */
 } run;
+
+/* Fracture on: the cracks are counted per step (history, curve, summary). */
+static int cracks_on(const run *r) { return r->solid && r->solid->state; }
 
 /* ------------------------------------------------------------------ callbacks */
 
@@ -364,7 +366,7 @@ static int write_curves(run *r) {
     PP_CALL(pp_picture_curves(path, &sw, 1, "water mass", "time (s)",
                               r->dim == 2 ? "water (kg/m)" : "water (kg)"));
   }
-  if (r->cracks_on) {
+  if (cracks_on(r)) {
     pp_series sc = {r->cv_t, r->cv_c, (int)r->ncv, "cracks"};
     snprintf(path, sizeof path, "%s/cracks.png", r->dir);
     PP_CALL(pp_picture_curves(path, &sc, 1, "cracks (connected fracture points)", "time (s)",
@@ -523,7 +525,7 @@ static int open_history(run *r) {
   PP_CHECK(r->hist != NULL, PP_ERR_IO, "cannot write %s; check the output folder", path);
   fprintf(r->hist, "step,time,dt,newton_mech,newton_flow,resolves,bonds_broken,damage_max,"
                    "water_mass,wall_s");
-  if (r->cracks_on) fprintf(r->hist, ",cracks");
+  if (cracks_on(r)) fprintf(r->hist, ",cracks");
   const char *ax = "xyz";
   for (int pass = 0; pass < 2; ++pass) {
     if (pass == 0 && r->main_load < 0) continue;
@@ -561,7 +563,7 @@ static int write_history(run *r, int64_t step, double t, double dt, int its, int
                          int64_t broken, double dmax, double wall) {
   fprintf(r->hist, "%lld,%.17g,%.17g,%d,%d,%d,%lld,%.17g,%.17g,%.6f", (long long)step, t, dt, its,
           r->flow_its, resolves, (long long)broken, dmax, r->water_mass, wall);
-  if (r->cracks_on) fprintf(r->hist, ",%lld", (long long)r->res->cracks);
+  if (cracks_on(r)) fprintf(r->hist, ",%lld", (long long)r->res->cracks);
   double re[3], di[3];
   for (int pass = 0; pass < 2; ++pass) {
     if (pass == 0 && r->main_load < 0) continue;
@@ -969,7 +971,6 @@ static int setup(run *r) {
   if (s->physics.mechanics) {
     PP_CALL(pp_solid_create(r->p, r->b, s->mat.bulk_modulus, s->mat.shear_modulus,
                             s->physics.fracture, &r->solid));
-    r->cracks_on = r->solid->state != NULL;
     int scaled = 0;
     for (int k = 0; k < s->nboxes; ++k) scaled |= s->boxes[k].stiffness_factor != 1.0;
     if (scaled) { /* only then: a uniform body keeps no factors */
@@ -1132,7 +1133,7 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
     PP_TRY(rc, write_fields(r, 0.0));
     PP_TRY(rc, write_probes(r, 0.0));
     res->wall_output += pp_wtime() - t0;
-    if (r->cracks_on) { /* pre-cracks count from the start */
+    if (cracks_on(r)) { /* pre-cracks count from the start */
       pp_solid_damage(r->solid, r->zeta);
       count_cracks(r);
     }
@@ -1239,7 +1240,7 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
     double dmax = 0;
     for (pp_idx i = 0; i < r->n; ++i) dmax = fmax(dmax, r->zeta[i]);
     res->damage_max = dmax;
-    if (r->cracks_on && broken > 0) count_cracks(r);
+    if (cracks_on(r) && broken > 0) count_cracks(r);
     PP_TRY(rc, write_history(r, step, t, h, its, resolves, broken, dmax, pp_wtime() - w0));
     PP_TRY(rc, record_curves(r, t));
     if (next_out < s->output.ntimes && fabs(s->output.times[next_out] - t) <= tiny) {
