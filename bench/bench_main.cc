@@ -161,6 +161,8 @@ void BM_lps_tangent_bar3d(benchmark::State &state) {
   const pp_idx n = bm.m->points->n;
   int64_t maxrow = 0;
   for (pp_idx i = 0; i < n; ++i) maxrow = std::max<int64_t>(maxrow, pat.ptr[i + 1] - pat.ptr[i]);
+  std::vector<pp_idx> rank(static_cast<size_t>(n)); // upper rows: the half a solver fills
+  for (pp_idx i = 0; i < n; ++i) rank[static_cast<size_t>(i)] = i;
   for (auto _ : state) {
     pp_solid_prepare_tangent(bm.solid);
 #pragma omp parallel
@@ -168,7 +170,8 @@ void BM_lps_tangent_bar3d(benchmark::State &state) {
       std::vector<int32_t> pos(static_cast<size_t>(n), -1);
       std::vector<double> blocks(static_cast<size_t>(maxrow) * 9);
 #pragma omp for schedule(dynamic, 64)
-      for (pp_idx i = 0; i < n; ++i) pp_solid_tangent_row(bm.solid, &pat, i, 1, pos.data(), blocks.data());
+      for (pp_idx i = 0; i < n; ++i)
+        pp_solid_tangent_row(bm.solid, &pat, i, rank.data(), pos.data(), blocks.data());
     }
   }
   state.counters["pattern_nnz_blocks"] = static_cast<double>(pat.nnz);
@@ -190,9 +193,9 @@ void cb_res(void *c, const double *u, double *F) {
     for (int a = 0; a < x->p->dim; ++a) F[static_cast<size_t>(i) * x->p->dim + a] *= x->p->vol[i];
 }
 void cb_prep(void *c) { pp_solid_prepare_tangent(static_cast<solid_ctx *>(c)->s); }
-void cb_row(void *c, pp_idx i, int32_t *pos, double *blocks) {
+void cb_row(void *c, pp_idx i, const pp_idx *rank, int32_t *pos, double *blocks) {
   auto *x = static_cast<solid_ctx *>(c);
-  pp_solid_tangent_row(x->s, &x->pat, i, 1, pos, blocks);
+  pp_solid_tangent_row(x->s, &x->pat, i, rank, pos, blocks);
 }
 
 void BM_mech_solve_oblique2d(benchmark::State &state) {

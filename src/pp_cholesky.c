@@ -57,6 +57,7 @@ _Static_assert(sizeof(int) == sizeof(pp_idx), "pp_idx must be CHOLMOD's int");
 struct pp_chol {
   cholmod_common cm;   /* CHOLMOD parameters, statistics and workspace */
   int started;         /* cholmod_start succeeded (cholmod_finish due) */
+  const char *kept;    /* pp_chol_keep_order: the caller's ordering, else NULL */
   cholmod_factor *L;   /* symbolic + numeric factor of the analysed pattern, or NULL */
   cholmod_dense *X, *Y, *E; /* cholmod_solve2 solution and workspace, reused */
   int factored;        /* 1 when L holds a valid numeric factor */
@@ -319,6 +320,27 @@ int pp_chol_create(pp_chol **out) {
   return 0;
 }
 
+void pp_chol_keep_order(pp_chol *c, const char *name) {
+  c->cm.nmethods = 1;
+  c->cm.method[0].ordering = CHOLMOD_NATURAL;
+  c->cm.postorder = 0; /* a postorder would make CHOLMOD permute (and copy) the matrix */
+  c->kept = name ? name : "natural";
+}
+
+int pp_chol_fill_order(const pp_csr *a, pp_idx *perm, const char **name) {
+  pp_chol *c = NULL;
+  int rc = 0;
+  PP_CALL(pp_chol_create(&c));
+  c->cm.supernodal = CHOLMOD_SIMPLICIAL; /* the order is all we need: skip supernodes */
+  PP_TRY(rc, pp_chol_analyse(c, a));
+  const int *lp = c->L->Perm;
+  for (pp_idx k = 0; k < a->nrows; ++k) perm[k] = lp ? lp[k] : k;
+  if (name) *name = c->st.ordering;
+fail:
+  pp_chol_destroy(&c);
+  return rc;
+}
+
 void pp_chol_destroy(pp_chol **pc) {
   if (!pc || !*pc) return;
   pp_chol *c = *pc;
@@ -393,7 +415,7 @@ int pp_chol_analyse(pp_chol *c, const pp_csr *a) {
   c->st.nnz_factor = (int64_t)c->cm.lnz;
   c->st.flops_factor = c->cm.fl;
   c->st.supernodal = c->L->is_super ? 1 : 0;
-  c->st.ordering = ordering_name(ord);
+  c->st.ordering = c->kept ? c->kept : ordering_name(ord);
   c->st.analyses++;
   c->st.t_analyse += now() - t0;
   return 0;

@@ -5,10 +5,14 @@
  * linear solve (direct with a current factor; CG preconditioned by a stale factor; new
  * factorisation when CG does not converge quickly) → update of the free components.
  *
- * DOF numbering is point-major over the non-prescribed components, so the DOF rows of
- * point i are consecutive and the upper triangle of a row (i, a) holds the columns (k, b)
- * with k > i, or k = i and b ≥ a, in ascending order — exactly the order in which rows are
- * filled from the point blocks.
+ * DOF numbering is point-major over the non-prescribed components, the points taken in a
+ * fill-reducing elimination order of the point pattern (`rank`, from CHOLMOD's ordering of
+ * the point graph and its postorder).  So the DOF rows of point i are consecutive, the upper
+ * triangle of a row (i, a) holds the columns (k, b) with rank k > rank i, or k = i and b ≥ a,
+ * and CHOLMOD factorises K in its own order (pp_chol_keep_order): no permuted copy of the
+ * matrix (two transposes of all its nonzeros) at any factorisation.  Each point row's upper
+ * entries are listed once, sorted by rank (`uptr`, `uent`), which is the order in which DOF
+ * rows are filled from the point blocks.
  */
 #include "periporo/newton.h"
 
@@ -39,10 +43,14 @@ struct pp_newton {
   pp_idx n;
   int64_t ndof;
   int32_t *dof;      /* n × dim: DOF index, or −1 when prescribed */
+  pp_idx *rank;      /* n: position of the point in the elimination order, −1 without DOFs */
+  int64_t *uptr;     /* n + 1: offsets of each pattern row's upper entries in uent */
+  int32_t *uent;     /* entries e − ptr[i] of pattern row i with rank k ≥ rank i, by rank */
   int64_t *dof_pt;   /* DOF → point × dim + component */
   uint8_t *held;     /* per point */
   pp_csr K;          /* DOF-level upper triangle */
   int64_t maxrow;    /* longest point-pattern row */
+  const char *order_name; /* the ordering behind rank ("amd", "metis", ...) */
   pp_chol *chol;
   int tangent_valid; /* K's values match the current tangent */
   int have_factor;   /* a factor exists (maybe of older values) */
@@ -77,6 +85,9 @@ void pp_newton_destroy(pp_newton **pn) {
   if (!pn || !*pn) return;
   pp_newton *nw = *pn;
   free(nw->dof);
+  free(nw->rank);
+  free(nw->uptr);
+  free(nw->uent);
   free(nw->dof_pt);
   free(nw->held);
   free(nw->dirty);
@@ -102,8 +113,95 @@ void pp_newton_destroy(pp_newton **pn) {
   *pn = NULL;
 }
 
-/* Does DOF (k, b) belong to the upper part of row (i, a)? */
-static inline int upper_of(pp_idx i, int a, pp_idx k, int b) { return k > i || (k == i && b >= a); }
+/* Does DOF (k, b) of an upper entry of point row i belong to the upper part of row (i, a)? */
+static inline int upper_of(pp_idx i, int a, pp_idx k, int b) { return k != i || b >= a; }
+
+static int cmp_u64(const void *a, const void *b) {
+  uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+  return (x > y) - (x < y);
+}
+
+/* The elimination order: CHOLMOD's fill-reducing order of the point pattern restricted to the
+ * points with a free component (a block matrix orders like its point graph), then each
+ * row's upper entries sorted by rank. */
+static int point_order(pp_newton *nw, const uint8_t *prescribed) {
+  const pp_csr *P = nw->prob.pattern;
+  const int dim = nw->dim;
+  const pp_idx n = nw->n;
+  int rc = 0;
+  pp_idx *cid = NULL, *pt = NULL, *perm = NULL;
+  pp_csr A = {0};
+  PP_TRY(rc, pp_alloc((size_t)n + 1, sizeof *cid, (void **)&cid, "elimination order"));
+  PP_TRY(rc, pp_alloc((size_t)n + 1, sizeof *pt, (void **)&pt, "elimination order"));
+  pp_idx m = 0;
+  for (pp_idx i = 0; i < n; ++i) {
+    int any = 0;
+    for (int a = 0; a < dim; ++a) any |= !(prescribed && prescribed[(size_t)i * dim + a]);
+    cid[i] = any ? m : -1;
+    if (any) pt[m++] = i;
+  }
+  /* upper point pattern of the free points (rows and columns ascending) */
+  A.nrows = A.ncols = m;
+  PP_TRY(rc, pp_alloc((size_t)m + 1, sizeof *A.ptr, (void **)&A.ptr, "elimination order"));
+  for (pp_idx q = 0; q < m; ++q) {
+    const pp_idx i = pt[q];
+    int64_t c = 0;
+    for (int64_t e = P->ptr[i]; e < P->ptr[i + 1]; ++e) c += cid[P->col[e]] >= q;
+    A.ptr[q + 1] = A.ptr[q] + c;
+  }
+  A.nnz = A.ptr[m];
+  PP_TRY(rc, pp_alloc((size_t)A.nnz + 1, sizeof *A.col, (void **)&A.col, "elimination order"));
+  for (pp_idx q = 0; q < m; ++q) {
+    int64_t at = A.ptr[q];
+    for (int64_t e = P->ptr[pt[q]]; e < P->ptr[pt[q] + 1]; ++e)
+      if (cid[P->col[e]] >= q) A.col[at++] = cid[P->col[e]];
+  }
+  PP_TRY(rc, pp_alloc((size_t)m + 1, sizeof *perm, (void **)&perm, "elimination order"));
+  const char *name = "natural";
+  if (m > 0) PP_TRY(rc, pp_chol_fill_order(&A, perm, &name));
+  nw->order_name = name;
+  for (pp_idx i = 0; i < n; ++i) nw->rank[i] = -1;
+  for (pp_idx k = 0; k < m; ++k) nw->rank[pt[perm[k]]] = k;
+
+  /* each row's upper entries, by rank (rank < 2^31 and offsets < 2^32 pack in 64 bits) */
+  const pp_idx *rk = nw->rank;
+  nw->uptr[0] = 0;
+  for (pp_idx i = 0; i < n; ++i) {
+    int64_t c = 0;
+    if (rk[i] >= 0)
+      for (int64_t e = P->ptr[i]; e < P->ptr[i + 1]; ++e) c += rk[P->col[e]] >= rk[i];
+    nw->uptr[i + 1] = nw->uptr[i] + c;
+  }
+  PP_TRY(rc, pp_alloc((size_t)nw->uptr[n] + 1, sizeof *nw->uent, (void **)&nw->uent,
+                      "upper pattern entries"));
+  int err = 0;
+#pragma omp parallel default(none) shared(P, rk, nw, n, err)
+  {
+    uint64_t *key = malloc(((size_t)nw->maxrow + 1) * sizeof *key);
+    if (!key) {
+#pragma omp atomic write
+      err = 1;
+    }
+#pragma omp for schedule(dynamic, 64)
+    for (pp_idx i = 0; i < n; ++i) {
+      if (!key || rk[i] < 0) continue;
+      int64_t c = 0;
+      for (int64_t e = P->ptr[i]; e < P->ptr[i + 1]; ++e)
+        if (rk[P->col[e]] >= rk[i])
+          key[c++] = (uint64_t)(uint32_t)rk[P->col[e]] << 32 | (uint32_t)(e - P->ptr[i]);
+      qsort(key, (size_t)c, sizeof *key, cmp_u64);
+      for (int64_t q = 0; q < c; ++q) nw->uent[nw->uptr[i] + q] = (int32_t)(key[q] & 0xffffffffu);
+    }
+    free(key);
+  }
+  if (err) PP_FAIL(rc, PP_ERR_NOMEM, "out of memory sorting the upper pattern");
+fail:
+  free(cid);
+  free(pt);
+  free(perm);
+  pp_csr_free(&A);
+  return rc;
+}
 
 /* DOF-level pattern: count per point, scan, fill (columns ascending by construction). */
 static int build_pattern(pp_newton *nw) {
@@ -116,24 +214,19 @@ static int build_pattern(pp_newton *nw) {
            (long long)nw->ndof);
   K->nrows = K->ncols = (pp_idx)nw->ndof;
   PP_TRY(rc, pp_alloc((size_t)nw->ndof + 1, sizeof(int64_t), (void **)&K->ptr, "matrix offsets"));
-  int64_t maxrow = 0;
-#pragma omp parallel for default(none) shared(nw, P, K, n, dim) reduction(max : maxrow) \
-    schedule(static)
+#pragma omp parallel for default(none) shared(nw, P, K, n, dim) schedule(static)
   for (pp_idx i = 0; i < n; ++i) {
-    maxrow = P->ptr[i + 1] - P->ptr[i] > maxrow ? P->ptr[i + 1] - P->ptr[i] : maxrow;
     for (int a = 0; a < dim; ++a) {
       int32_t r = nw->dof[(size_t)i * dim + a];
       if (r < 0) continue;
       int64_t c = 0;
-      for (int64_t e = P->ptr[i]; e < P->ptr[i + 1]; ++e) {
-        pp_idx k = P->col[e];
-        if (k < i) continue;
+      for (int64_t q = nw->uptr[i]; q < nw->uptr[i + 1]; ++q) {
+        pp_idx k = P->col[P->ptr[i] + nw->uent[q]];
         for (int b = 0; b < dim; ++b) c += nw->dof[(size_t)k * dim + b] >= 0 && upper_of(i, a, k, b);
       }
       K->ptr[r + 1] = c;
     }
   }
-  nw->maxrow = maxrow;
   for (int64_t r = 0; r < nw->ndof; ++r) K->ptr[r + 1] += K->ptr[r];
   K->nnz = K->ptr[nw->ndof];
   PP_CHECK(K->nnz <= INT32_MAX, PP_ERR_OVERFLOW,
@@ -147,9 +240,8 @@ static int build_pattern(pp_newton *nw) {
       int32_t r = nw->dof[(size_t)i * dim + a];
       if (r < 0) continue;
       int64_t at = K->ptr[r];
-      for (int64_t e = P->ptr[i]; e < P->ptr[i + 1]; ++e) {
-        pp_idx k = P->col[e];
-        if (k < i) continue;
+      for (int64_t q = nw->uptr[i]; q < nw->uptr[i + 1]; ++q) {
+        pp_idx k = P->col[P->ptr[i] + nw->uent[q]];
         for (int b = 0; b < dim; ++b) {
           int32_t c = nw->dof[(size_t)k * dim + b];
           if (c >= 0 && upper_of(i, a, k, b)) K->col[at++] = c;
@@ -235,7 +327,7 @@ int pp_newton_set_ties(pp_newton *nw, const pp_newton_tie *ties, int nties) {
       const int c = (int)(nw->trow[q] % dim), t = nw->tie_of[nw->trow[q]];
       const int64_t deg = nw->tptr[q + 1] - nw->tptr[q];
       degmax[t] = deg > degmax[t] ? deg : degmax[t];
-      pr->tangent_row(pr->ctx, i, nw->pos[0], nw->blocks[0]);
+      pr->tangent_row(pr->ctx, i, nw->rank, nw->pos[0], nw->blocks[0]);
       for (int64_t e = P->ptr[i]; e < P->ptr[i + 1]; ++e)
         if (P->col[e] == i)
           dmax[t] = fmax(dmax[t], fabs(nw->blocks[0][(size_t)(e - P->ptr[i]) * d2 + c * dim + c]));
@@ -338,8 +430,26 @@ int pp_newton_create(const pp_newton_problem *prob, const uint8_t *prescribed,
   PP_TRY(rc, pp_alloc((size_t)prob->n + 1, 1, (void **)&nw->held, "held points"));
   PP_TRY(rc, pp_alloc((size_t)prob->n + 1, 1, (void **)&nw->dirty, "changed rows"));
   PP_TRY(rc, pp_alloc((size_t)prob->n + 1, sizeof(pp_idx), (void **)&nw->dirty_list, "changed rows"));
+  PP_TRY(rc, pp_alloc((size_t)prob->n + 1, sizeof(pp_idx), (void **)&nw->rank, "elimination order"));
+  PP_TRY(rc, pp_alloc((size_t)prob->n + 1, sizeof(int64_t), (void **)&nw->uptr, "upper pattern entries"));
+  for (pp_idx i = 0; i < prob->n; ++i) {
+    const int64_t len = prob->pattern->ptr[i + 1] - prob->pattern->ptr[i];
+    nw->maxrow = len > nw->maxrow ? len : nw->maxrow;
+  }
+  PP_TRY(rc, point_order(nw, prescribed));
+  pp_idx *by_rank = NULL; /* the points with DOFs in elimination order */
+  PP_TRY(rc, pp_alloc((size_t)prob->n + 1, sizeof *by_rank, (void **)&by_rank, "elimination order"));
+  pp_idx m = 0;
+  for (pp_idx i = 0; i < prob->n; ++i)
+    if (nw->rank[i] >= 0) by_rank[nw->rank[i]] = i, ++m;
+  for (size_t k = 0; k < nd; ++k) nw->dof[k] = -1;
   int64_t c = 0;
-  for (size_t k = 0; k < nd; ++k) nw->dof[k] = prescribed && prescribed[k] ? -1 : (int32_t)c++;
+  for (pp_idx q = 0; q < m; ++q)
+    for (int a = 0; a < prob->dim; ++a) {
+      const size_t k = (size_t)by_rank[q] * (size_t)prob->dim + (size_t)a;
+      if (!(prescribed && prescribed[k])) nw->dof[k] = (int32_t)c++;
+    }
+  free(by_rank);
   nw->ndof = c;
   PP_TRY(rc, pp_alloc((size_t)c + 1, sizeof(int64_t), (void **)&nw->dof_pt, "DOF map"));
   for (size_t k = 0; k < nd; ++k)
@@ -350,6 +460,7 @@ int pp_newton_create(const pp_newton_problem *prob, const uint8_t *prescribed,
   if (c > 0) {
     PP_TRY(rc, build_pattern(nw));
     PP_TRY(rc, pp_chol_create(&nw->chol));
+    pp_chol_keep_order(nw->chol, nw->order_name);
     PP_TRY(rc, pp_chol_analyse(nw->chol, &nw->K));
   }
   *out = nw;
@@ -469,7 +580,7 @@ static int assemble(pp_newton *nw) {
       int any = 0;
       for (int a = 0; a < dim; ++a) any |= nw->dof[(size_t)i * dim + a] >= 0;
       if (!any) continue;
-      nw->prob.tangent_row(nw->prob.ctx, i, pos, blocks);
+      nw->prob.tangent_row(nw->prob.ctx, i, nw->rank, pos, blocks);
       for (int a = 0; a < dim; ++a) {
         int32_t r = nw->dof[(size_t)i * dim + a];
         if (r < 0) continue;
@@ -477,10 +588,10 @@ static int assemble(pp_newton *nw) {
         /* a tied component: its Laplacian over the pattern's pairs in the same tie */
         const int32_t ti = nw->tie_of ? nw->tie_of[(size_t)i * dim + a] : -1;
         const double tk = ti >= 0 ? nw->tie_k[ti] : 0.0;
-        for (int64_t e = P->ptr[i]; e < P->ptr[i + 1]; ++e) {
-          pp_idx k = P->col[e];
-          if (k < i) continue;
-          const double *B = blocks + (size_t)(e - P->ptr[i]) * (size_t)d2;
+        for (int64_t q = nw->uptr[i]; q < nw->uptr[i + 1]; ++q) {
+          const int32_t e = nw->uent[q];
+          const pp_idx k = P->col[P->ptr[i] + e];
+          const double *B = blocks + (size_t)e * (size_t)d2;
           for (int b = 0; b < dim; ++b) {
             if (nw->dof[(size_t)k * dim + b] < 0 || !upper_of(i, a, k, b)) continue;
             double v = B[a * dim + b];

@@ -492,14 +492,14 @@ static inline void add_outer(double *blocks, const int32_t *pos, pp_idx k, int d
     for (int c = 0; c < dim; ++c) B[a * dim + c] += sc * h[a] * g[c];
 }
 
-void pp_solid_tangent_row(const pp_solid *s, const pp_csr *pat, pp_idx i, int upper, int32_t *pos,
-                          double *blocks) {
+void pp_solid_tangent_row(const pp_solid *s, const pp_csr *pat, pp_idx i, const pp_idx *rank,
+                          int32_t *pos, double *blocks) {
   const pp_bonds *b = s->b;
   const pp_points *p = s->p;
   const int dim = s->dim;
   const int64_t r0 = pat->ptr[i], r1 = pat->ptr[i + 1];
   for (int64_t e = r0; e < r1; ++e)
-    if (!upper || pat->col[e] >= i) pos[pat->col[e]] = (int32_t)(e - r0);
+    if (!rank || rank[pat->col[e]] >= rank[i]) pos[pat->col[e]] = (int32_t)(e - r0);
   memset(blocks, 0, (size_t)(r1 - r0) * (size_t)(dim * dim) * sizeof(double));
   const double Vi = p->vol[i];
   double xi[MAXD], h[MAXD], g[MAXD];
@@ -520,6 +520,7 @@ void pp_solid_tangent_row(const pp_solid *s, const pp_csr *pat, pp_idx i, int up
    * (l a broken partner of i), while θ_l runs over intact bonds: K^w is not symmetric.  A
    * full row is exact; an upper row takes half of it here and half of its transpose below. */
   const int kw = s->dcw != NULL;
+  const int upper = rank != NULL;
   const double sw = upper ? 0.5 : 1.0;
 
   /* ---- dilatation term: K_ik −= Σ_l h_il ⊗ ∂θ_l/∂u_k */

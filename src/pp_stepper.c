@@ -112,9 +112,9 @@ static void cb_residual(void *ctx, const double *u, double *F) {
 
 static void cb_prepare(void *ctx) { pp_solid_prepare_tangent(((run *)ctx)->solid); }
 
-static void cb_tangent_row(void *ctx, pp_idx i, int32_t *pos, double *blocks) {
+static void cb_tangent_row(void *ctx, pp_idx i, const pp_idx *rank, int32_t *pos, double *blocks) {
   run *r = ctx;
-  pp_solid_tangent_row(r->solid, &r->pattern, i, 1, pos, blocks);
+  pp_solid_tangent_row(r->solid, &r->pattern, i, rank, pos, blocks);
   if (r->dyn) {
     double *B = blocks + (size_t)r->diag_at[i] * (size_t)(r->dim * r->dim);
     for (int a = 0; a < r->dim; ++a) B[a * r->dim + a] += 4.0 * r->mass[i] / (r->dt * r->dt);

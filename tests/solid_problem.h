@@ -22,9 +22,9 @@ static void residual(void *c, const double *u, double *F) {
     for (int a = 0; a < x->p->dim; ++a) F[(size_t)i * x->p->dim + a] *= x->p->vol[i];
 }
 static void prepare(void *c) { pp_solid_prepare_tangent(((ctx *)c)->s); }
-static void trow(void *c, pp_idx i, int32_t *pos, double *blocks) {
+static void trow(void *c, pp_idx i, const pp_idx *rank, int32_t *pos, double *blocks) {
   ctx *x = c;
-  pp_solid_tangent_row(x->s, &x->pat, i, 1, pos, blocks);
+  pp_solid_tangent_row(x->s, &x->pat, i, rank, pos, blocks);
 }
 
 #endif

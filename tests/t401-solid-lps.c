@@ -171,7 +171,7 @@ static void tangent(int dim, int side, pp_partial_volume pv) {
   for (pp_idx i = 0; i < n; ++i) maxrow = fmax(maxrow, pat.ptr[i + 1] - pat.ptr[i]);
   double *blocks = malloc((size_t)maxrow * dim * dim * sizeof *blocks);
   for (pp_idx i = 0; i < n; ++i) {
-    pp_solid_tangent_row(fx.s, &pat, i, 0, pos, blocks);
+    pp_solid_tangent_row(fx.s, &pat, i, NULL, pos, blocks);
     for (int64_t e = pat.ptr[i]; e < pat.ptr[i + 1]; ++e)
       for (int a = 0; a < dim; ++a)
         for (int c = 0; c < dim; ++c)

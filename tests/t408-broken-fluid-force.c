@@ -28,7 +28,8 @@
  *      tangent rows equal the central difference quotient of the residual.  F is then exactly
  *      quadratic in u, so the central quotient has no truncation error: 1e-9 relative is
  *      round-off of F(u ± v) against |F|/|ΔF|.  The exact tangent is unsymmetric (reported);
- *      the `upper` rows the Newton assembles equal the symmetric part (K + Kᵀ)/2 to 1e-12.
+ *      the upper rows the Newton assembles (in a scrambled elimination order) equal the
+ *      symmetric part (K + Kᵀ)/2 to 1e-12 and leave the lower blocks zero.
  *  (e) sign, solved by Newton: a strip with fixed ends dries uniformly (q from 0 to 22 kPa)
  *      with a broken (not pre-cracked) cut in the middle: under drop the faces separate
  *      (gap > 0), under keep they are pulled together (gap < 0; small deformation, no contact:
@@ -329,7 +330,7 @@ static void qhook(void *c, pp_idx i, double theta, double *q, double *dq) {
   *dq = z->g[i] + 2 * z->h[i] * theta;
 }
 
-static void dense_rows(pp_solid *s, const pp_csr *pat, int upper, double *K) {
+static void dense_rows(pp_solid *s, const pp_csr *pat, const pp_idx *rank, double *K) {
   const int dim = s->dim;
   const pp_idx n = s->n;
   const size_t nd = (size_t)n * dim;
@@ -340,7 +341,7 @@ static void dense_rows(pp_solid *s, const pp_csr *pat, int upper, double *K) {
   double *blocks = malloc((size_t)maxrow * dim * dim * sizeof *blocks);
   memset(K, 0, nd * nd * sizeof *K);
   for (pp_idx i = 0; i < n; ++i) {
-    pp_solid_tangent_row(s, pat, i, upper, pos, blocks);
+    pp_solid_tangent_row(s, pat, i, rank, pos, blocks);
     for (int64_t e = pat->ptr[i]; e < pat->ptr[i + 1]; ++e)
       for (int a = 0; a < dim; ++a)
         for (int c = 0; c < dim; ++c)
@@ -383,8 +384,15 @@ static void tangent_keep(int dim, int side, pp_partial_volume pv) {
   for (size_t k = 0; k < nd; ++k) u[k] = 1e-6 * urand(&seed), v[k] = 1e-7 * urand(&seed);
   pp_solid_force(fx.s, u, fp); /* θ, dsdt, dcw at u */
   pp_solid_prepare_tangent(fx.s);
-  dense_rows(fx.s, &pat, 0, K);
-  dense_rows(fx.s, &pat, 1, Ku);
+  /* upper rows in a scrambled elimination order (as the Newton solver's is) */
+  pp_idx *rank = malloc((size_t)n * sizeof *rank);
+  for (pp_idx i = 0; i < n; ++i) rank[i] = i;
+  for (pp_idx i = n - 1; i > 0; --i) {
+    pp_idx j = (pp_idx)(0.5 * (urand(&seed) + 1.0) * (double)(i + 1)) % (i + 1), t = rank[i];
+    rank[i] = rank[j], rank[j] = t;
+  }
+  dense_rows(fx.s, &pat, NULL, K);
+  dense_rows(fx.s, &pat, rank, Ku);
   double kmax = 0, asym = 0;
   for (size_t r = 0; r < nd; ++r)
     for (size_t c = 0; c < nd; ++c) {
@@ -404,12 +412,13 @@ static void tangent_keep(int dim, int side, pp_partial_volume pv) {
     err = fmax(err, fabs(kv - dF));
     ref = fmax(ref, fabs(dF));
   }
-  /* upper rows = upper triangle (point blocks k ≥ i) of (K + Kᵀ)/2 */
+  /* upper rows = the upper blocks (rank k ≥ rank i) of (K + Kᵀ)/2, the others left zero */
   double uerr = 0;
   for (size_t r = 0; r < nd; ++r)
     for (size_t c = 0; c < nd; ++c) {
-      if (c / (size_t)dim < r / (size_t)dim) continue;
-      uerr = fmax(uerr, fabs(Ku[r * nd + c] - 0.5 * (K[r * nd + c] + K[c * nd + r])));
+      const double want = rank[c / (size_t)dim] < rank[r / (size_t)dim]
+                              ? 0.0 : 0.5 * (K[r * nd + c] + K[c * nd + r]);
+      uerr = fmax(uerr, fabs(Ku[r * nd + c] - want));
     }
   printf("%dD%s keep tangent: K v vs central quotient %.3g of %.3g; asymmetry %.3g of %.3g; "
          "upper rows vs (K + K^T)/2 %.3g\n",
@@ -418,7 +427,7 @@ static void tangent_keep(int dim, int side, pp_partial_volume pv) {
   CHECK(err <= 1e-9 * ref, "K v vs central quotient: %g of %g", err, ref);
   CHECK(asym > 1e-6 * kmax, "the keep term should make K unsymmetric (%g of %g)", asym, kmax);
   CHECK(uerr <= 1e-12 * kmax, "upper rows vs symmetric part: %g of %g", uerr, kmax);
-  free(u), free(v), free(w), free(fp), free(fm), free(K), free(Ku), free(p0);
+  free(u), free(v), free(w), free(fp), free(fm), free(K), free(Ku), free(p0), free(rank);
   free(z.q0), free(z.g), free(z.h);
   pp_csr_free(&pat);
 done:

@@ -58,6 +58,26 @@ void pp_chol_destroy(pp_chol **c);
 int pp_chol_analyse(pp_chol *c, const pp_csr *a);
 
 /**
+ * A fill-reducing elimination order of the pattern of `a` (upper triangle, as for
+ * pp_chol_analyse): CHOLMOD's default strategy (AMD, METIS when AMD fills badly), combined
+ * with the weighted postorder of its elimination tree.  perm[k] is the row eliminated k-th.
+ * A caller that numbers its unknowns in this order (expanded to blocks when `a` is the
+ * pattern of a block matrix) and then calls pp_chol_keep_order needs no permuted copy of
+ * its matrix at any factorisation.
+ * @param[out] name  the ordering chosen ("amd", "metis", ...); may be NULL
+ */
+int pp_chol_fill_order(const pp_csr *a, pp_idx *perm, const char **name);
+
+/**
+ * Later analyses keep the matrix's own order (natural ordering, not postordered): for a
+ * matrix already numbered in a fill-reducing, postordered order (pp_chol_fill_order).
+ * CHOLMOD then factorises the caller's matrix in place; with any other order it builds a
+ * permuted copy (two transposes for our lower-triangle storage) at every factorisation.
+ * @param[in] name  the ordering to report in the statistics
+ */
+void pp_chol_keep_order(pp_chol *c, const char *name);
+
+/**
  * Numeric factorisation of `a` (same pattern as analysed).
  * @return 0; PP_ERR_NOT_SPD (pp_chol_minor tells the row); PP_ERR_INTERNAL for a pattern
  *         mismatch; PP_ERR_NOMEM

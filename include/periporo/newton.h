@@ -11,7 +11,8 @@
  * support).  The DOF-level matrix keeps every non-prescribed component, held ones as
  * identity rows, so holding a point never changes the pattern or its analysis.
  *
- * Matrix.  The upper triangle of K over the free DOFs (point-major numbering), assembled
+ * Matrix.  The upper triangle of K over the free DOFs (point-major numbering, the points in a
+ * fill-reducing elimination order of the pattern, so CHOLMOD factorises K as it is), assembled
  * row-owned in parallel: row i of the point pattern is turned into dense blocks by the
  * callback, then copied into the DOF rows of point i.  The pattern and its CHOLMOD analysis
  * are built once; the values are refreshed when the caller says the tangent changed
@@ -68,8 +69,9 @@ typedef struct {
   void (*residual)(void *ctx, const double *u, double *F);
   /** Called once before a round of tangent_row calls (may be NULL). */
   void (*prepare)(void *ctx);
-  /** Dense blocks of K = −∂F/∂u for the columns k ≥ i of pattern row i (see pp_solid). */
-  void (*tangent_row)(void *ctx, pp_idx i, int32_t *pos, double *blocks);
+  /** Dense blocks of K = −∂F/∂u for the columns k of pattern row i with rank[k] ≥ rank[i]
+   *  (the solver's elimination order; see pp_solid_tangent_row). */
+  void (*tangent_row)(void *ctx, pp_idx i, const pp_idx *rank, int32_t *pos, double *blocks);
 } pp_newton_problem;
 
 typedef struct {

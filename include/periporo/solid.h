@@ -137,15 +137,16 @@ void pp_solid_prepare_tangent(pp_solid *s);
  * Tangent K = −∂F/∂u as dense 3×3 (2×2) point blocks for row i: blocks[k·dim² + a·dim + b] is
  * ∂(−F_i,a)/∂u_k,b for the k-th entry of row i of `pattern`.  `pos` is a caller-owned
  * scratch of n ints, all −1 on entry and on return.
- * Only columns k ≥ i are filled when `upper` is set (the others are left zero).
+ * With `rank` (an elimination order: rank[k] < 0 for points outside it) only the upper
+ * columns, rank[k] ≥ rank[i], are filled (the others are left zero); NULL fills the row.
  * With `keep` and the predictor hook the exact K has an unsymmetric part (the capillary
- * force of broken bonds depends on θ, which does not see them): a full row (`upper` = 0)
- * is the exact −∂F/∂u; `upper` rows are those of the symmetric part (K + Kᵀ)/2, which is
+ * force of broken bonds depends on θ, which does not see them): a full row (`rank` NULL)
+ * is the exact −∂F/∂u; upper rows are those of the symmetric part (K + Kᵀ)/2, which is
  * all a Cholesky-based Newton can use (the antisymmetric rest slows it to linear
  * convergence, at a rate of its size against K).
  */
-void pp_solid_tangent_row(const pp_solid *s, const pp_csr *pattern, pp_idx i, int upper,
-                          int32_t *pos, double *blocks);
+void pp_solid_tangent_row(const pp_solid *s, const pp_csr *pattern, pp_idx i,
+                          const pp_idx *rank, int32_t *pos, double *blocks);
 
 /**
  * Stretch of bond k (owned by i, partner j), the measure the criterion compares.
