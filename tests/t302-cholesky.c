@@ -524,8 +524,77 @@ static void case_symv(void) {
   pp_csr_free(&a);
 }
 
+/* (g) a matrix numbered in pp_chol_fill_order's order and analysed with pp_chol_keep_order
+ * (the Newton solver's way of avoiding CHOLMOD's permuted copies): same fill as CHOLMOD's own
+ * ordering of the original, to the entry, since that order is the one CHOLMOD would use;
+ * the solution is the original's, permuted, to the dense solve's tolerance. */
+static void case_kept_order(void) {
+  double gersh = 0;
+  pp_csr a = grid_matrix(11, 9, 7, 1.0, 40, &gersh);
+  const pp_idx n = a.nrows;
+  pp_idx *perm = malloc((size_t)n * sizeof *perm), *inv = malloc((size_t)n * sizeof *inv);
+  const char *name = NULL;
+  CHECK(pp_chol_fill_order(&a, perm, &name) == 0, "fill order: %s", pp_error_message());
+  CHECK(name && strcmp(name, "none") && strcmp(name, "unknown"), "ordering name %s",
+        name ? name : "(null)");
+  int ok = 1;
+  for (pp_idx k = 0; k < n; ++k) inv[k] = -1;
+  for (pp_idx k = 0; k < n; ++k) {
+    ok &= perm[k] >= 0 && perm[k] < n && inv[perm[k]] < 0;
+    if (ok) inv[perm[k]] = k;
+  }
+  CHECK(ok, "not a permutation");
+  /* B = A(perm, perm), upper CSR: entry (i, j) of A goes to (min, max) of (inv i, inv j) */
+  double *d = dense_of(&a); /* full symmetric, n × n */
+  pp_csr bm = {.nrows = n, .ncols = n};
+  bm.ptr = calloc((size_t)n + 1, sizeof *bm.ptr);
+  bm.col = malloc((size_t)a.nnz * sizeof *bm.col);
+  bm.val = malloc((size_t)a.nnz * sizeof *bm.val);
+  for (pp_idx r = 0; r < n; ++r) {
+    bm.ptr[r + 1] = bm.ptr[r];
+    for (pp_idx c = r; c < n; ++c) {
+      const double v = d[(size_t)perm[r] * n + perm[c]];
+      if (v == 0 && c != r) continue;
+      bm.col[bm.ptr[r + 1]] = c;
+      bm.val[bm.ptr[r + 1]++] = v;
+    }
+  }
+  bm.nnz = bm.ptr[n];
+  CHECK_EQ(bm.nnz, a.nnz);
+  pp_chol *ca = NULL, *cb = NULL;
+  CHECK(pp_chol_create(&ca) == 0 && pp_chol_create(&cb) == 0, "create");
+  pp_chol_keep_order(cb, name);
+  CHECK(pp_chol_analyse(ca, &a) == 0 && pp_chol_factorise(ca, &a) == 0, "own order: %s",
+        pp_error_message());
+  CHECK(pp_chol_analyse(cb, &bm) == 0 && pp_chol_factorise(cb, &bm) == 0, "kept order: %s",
+        pp_error_message());
+  const pp_chol_stats sa = pp_chol_get_stats(ca), sb = pp_chol_get_stats(cb);
+  printf("kept order (%s): nnz(L) %lld vs %lld with CHOLMOD's own ordering\n", sb.ordering,
+         (long long)sb.nnz_factor, (long long)sa.nnz_factor);
+  CHECK_EQ(sb.nnz_factor, sa.nnz_factor);
+  CHECK(strcmp(sb.ordering, name) == 0, "reported ordering %s", sb.ordering);
+  double *b = random_vec(n), *bp = malloc((size_t)n * 8), *x = calloc((size_t)n, 8),
+         *xp = calloc((size_t)n, 8), *xd = malloc((size_t)n * 8);
+  for (pp_idx k = 0; k < n; ++k) bp[k] = b[perm[k]];
+  CHECK(pp_chol_solve(ca, b, x) == 0 && pp_chol_solve(cb, bp, xp) == 0, "solves");
+  CHECK_EQ(dense_solve(&a, b, xd), 0);
+  double e = 0, xmax = 0;
+  for (pp_idx k = 0; k < n; ++k) {
+    e = fmax(e, fabs(xp[k] - xd[perm[k]]));
+    xmax = fmax(xmax, fabs(xd[k]));
+  }
+  printf("  kept-order solve vs dense: %.3g\n", e / xmax);
+  CHECK(e <= 1e-10 * xmax, "kept-order solve vs dense: %g of %g", e, xmax);
+  pp_chol_destroy(&ca);
+  pp_chol_destroy(&cb);
+  free(b), free(bp), free(x), free(xp), free(xd), free(d), free(perm), free(inv);
+  pp_csr_free(&bm);
+  pp_csr_free(&a);
+}
+
 int main(void) {
   case_solve_and_reuse();
+  case_kept_order();
   case_not_spd_and_mismatch();
   case_simplicial();
   case_symv();
