@@ -11,10 +11,14 @@
 //   flow_residual/bar3d  one evaluation of the nonlocal Darcy inflow Q on the bar
 //   flow_conductivity/bar3d  k_r at the points and the bonds' conductances c_ij / x
 //   flow_matrix/bar3d    the values of the conductance matrix (pattern built once)
+//   coupled_step/bar3d   one whole coupled step of the bar at the paper's 1 s (predictor,
+//                        mechanics Newton, breakage check, flow stage, history row)
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -28,6 +32,7 @@ extern "C" {
 #include "periporo/newton.h"
 #include "periporo/scene.h"
 #include "periporo/solid.h"
+#include "periporo/stepper.h"
 #include "pp_config.h"
 }
 
@@ -330,8 +335,59 @@ void BM_flow_matrix_bar3d(benchmark::State &state) {
   pp_csr_free(&a);
 }
 
+// Whole coupled steps: runs of 1 and 1 + kSteps steps of 1 s from the initial state, side by
+// side; their difference over kSteps is the cost of a step in the running state (set-up,
+// ordering, analysis and the first factorisation cancel).  No pictures, no field files.
+void BM_coupled_step_bar3d(benchmark::State &state) {
+  constexpr int kSteps = 4;
+  const std::string path = std::string(PP_INPUTS_DIR) + "/desiccation_bar_3d.yaml";
+  const char *sets[] = {"output.pictures=false", "output.times=[6 hr]"};
+  pp_scene *s = nullptr;
+  pp_model *m = nullptr;
+  char tmpl[] = "/tmp/periporo-bench-XXXXXX";
+  if (pp_scene_load(path.c_str(), sets, 2, &s) || pp_model_build(s, 0, &m) || !mkdtemp(tmpl)) {
+    state.SkipWithError(pp_error_message());
+    pp_model_destroy(&m);
+    pp_scene_destroy(&s);
+    return;
+  }
+  const std::string dir(tmpl);
+  pp_run_result r[2] = {};
+  for (auto _ : state) {
+    double wall[2];
+    for (int k = 0; k < 2; ++k) {
+      pp_run_opts o{};
+      o.quiet = 1;
+      o.max_steps = k ? 1 + kSteps : 1;
+      const std::string out = dir + (k ? "/long" : "/short");
+      const auto t0 = std::chrono::steady_clock::now();
+      if (pp_run(s, m, out.c_str(), &o, &r[k])) state.SkipWithError(pp_error_message());
+      wall[k] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::filesystem::remove_all(out);
+    }
+    state.SetIterationTime((wall[1] - wall[0]) / kSteps);
+  }
+  auto per_step = [&](double a, double b) { return (b - a) / kSteps; };
+  state.counters["newton_per_step"] =
+      per_step(static_cast<double>(r[0].newton_iterations), static_cast<double>(r[1].newton_iterations));
+  state.counters["flow_iterations_per_step"] =
+      per_step(static_cast<double>(r[0].flow_iterations), static_cast<double>(r[1].flow_iterations));
+  state.counters["factorisations_per_step"] =
+      per_step(static_cast<double>(r[0].factorisations), static_cast<double>(r[1].factorisations));
+  state.counters["pcg_iterations_per_step"] =
+      per_step(static_cast<double>(r[0].pcg_iterations), static_cast<double>(r[1].pcg_iterations));
+  state.counters["flow_s_per_step"] = per_step(r[0].wall_flow, r[1].wall_flow);
+  state.counters["first_step_s"] = r[0].wall_total;
+  state.counters["points"] = static_cast<double>(m->points->n);
+  state.counters["threads"] = threads();
+  std::filesystem::remove_all(dir);
+  pp_model_destroy(&m);
+  pp_scene_destroy(&s);
+}
+
 }  // namespace
 
+BENCHMARK(BM_coupled_step_bar3d)->Name("coupled_step/bar3d")->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(1);
 BENCHMARK(BM_flow_residual_bar3d)->Name("flow_residual/bar3d")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_flow_conductivity_bar3d)->Name("flow_conductivity/bar3d")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_flow_matrix_bar3d)->Name("flow_matrix/bar3d")->Unit(benchmark::kMillisecond)->UseRealTime();
