@@ -19,9 +19,16 @@
 #    `paper` beside it; error = largest |p − p_exact| over the probe line at T = 0.5
 #    (t = 111 s) relative to the 10 kPa load, p_exact the analytic series (evaluated here
 #    from the scene's K, μ, k_w, ρ_w and height).
-# Not here yet: the 3D bar (its scene is not calibrated).
+#  - bar4mm: the 3D bar at 4 mm (a coarse variant: 3 soil layers) to 1 h (drying, the
+#    first cracks and their growth), fixed 2 s … 60 s and adaptive (time.pressure_change,
+#    time.bonds_per_step 400, steps of 1 s to 5 min), against fixed 1 s (the paper's step);
+#    error = the largest of three relative errors at 1 h: the water mass (against the water
+#    the reference lost), the damage on the probe lines (Σ|ζ − ζ_ref| / Σ ζ_ref) and the
+#    crack count; each is also printed (bar_parts.csv).
+# CASES="drying wing tolerance terzaghi bar" (the default) picks cases; with a subset, the
+# other cases' rows of an existing OUT_DIR/speed_vs_error.csv are kept (from their own run).
 # Each wall time is one whole `periporo run` (model build included), all in this invocation.
-set -eu
+set -euf # no globbing: the scene --set values carry brackets
 B=${1:-build}
 OUT=${2:-results/speed_vs_error}
 RUN=$B/periporo
@@ -82,9 +89,42 @@ terzaghi_error() {
     END { printf "%.4g", e / p0 }' "$1/probes.csv"
 }
 
-CSV=$OUT/speed_vs_error.csv
-echo "case,setting,wall_s,error" > "$CSV.tmp"
+# the bar at its last time: the largest of the water-mass, probe-damage and crack-count errors
+# against the reference (the three are appended to $PARTS)
+bar_error() {
+  awk -F, -v parts="$PARTS" -v name="$3" '
+    FNR == 1 { for (i = 1; i <= NF; ++i) { if ($i == "water_mass") w = i; if ($i == "cracks") c = i; if ($i == "damage") d = i } file++; next }
+    file == 1 { if (!m0) m0 = $w; mr = $w; cr = $c; next }
+    file == 2 { m = $w; cc = $c; next }
+    file == 3 { zr[$2 "," $3 "," $4 "," $5] = $d; next }
+    file == 4 { z[$2 "," $3 "," $4 "," $5] = $d }
+    END { ew = (m - mr) / (m0 - mr); if (ew < 0) ew = -ew
+      num = 0; den = 0
+      for (k in zr) { if (!(k in z)) { num = 1e300; break } dd = z[k] - zr[k]; num += dd < 0 ? -dd : dd; den += zr[k] }
+      ed = den > 0 ? num / den : num; ec = cc - cr; if (ec < 0) ec = -ec; ec /= (cr > 1 ? cr : 1)
+      e = ew; if (ed > e) e = ed; if (ec > e) e = ec; if (e == 0) e = 1e-16
+      printf "%s,%.4g,%.4g,%.4g,%d,%d\n", name, ew, ed, ec, cc, cr >> parts
+      printf "%.4g", e }' "$1/history.csv" "$2/history.csv" "$1/probes.csv" "$2/probes.csv"
+}
 
+CASES=${CASES:-drying wing tolerance terzaghi bar}
+has() { case " $CASES " in *" $1 "*) return 0 ;; esac; return 1; }
+CSV=$OUT/speed_vs_error.csv
+PARTS=$OUT/bar_parts.csv
+echo "case,setting,wall_s,error" > "$CSV.tmp"
+# keep the rows of the cases not run now
+if [ -f "$CSV" ]; then
+  for c in drying wing tolerance terzaghi bar; do
+    has $c && continue
+    case $c in
+      drying) pat='^drying' ;; wing) pat='^wing3mm' ;; tolerance) pat='^tolerance' ;;
+      terzaghi) pat='^terzaghi' ;; bar) pat='^bar4mm' ;;
+    esac
+    grep "$pat" "$CSV" >> "$CSV.tmp" || true
+  done
+fi
+
+if has drying; then
 DRY=inputs/drying_column_1d.yaml
 run dry_ref "$DRY" --set time.step=0.5s > /dev/null
 for dt in 120 60 30 10 5 2; do
@@ -95,8 +135,10 @@ for pc in 0.2 0.05 0.01; do
   w=$(run dry_a$pc "$DRY" --set time.max_step=10min --set time.pressure_change=$pc)
   echo "drying adaptive,pressure_change=$pc,$w,$(suction_error "$TMP/dry_ref" "$TMP/dry_a$pc")" >> "$CSV.tmp"
 done
+fi
 
 WING="inputs/oblique_crack_2d.yaml --set discretization.spacing=3mm"
+if has wing; then
 # shellcheck disable=SC2086
 run wing_ref $WING --set time.step=0.5s > /dev/null
 for dt in 50 20 10 5 2; do
@@ -111,6 +153,9 @@ for cfg in "0.5 400" "0.25 200" "0.1 100"; do
     --set time.bonds_per_step=$2)
   echo "wing3mm adaptive,approach=$1 bonds_per_step=$2,$w,$(curve_error "$TMP/wing_ref" "$TMP/wing_a$1")" >> "$CSV.tmp"
 done
+fi
+
+if has tolerance; then
 
 # shellcheck disable=SC2086
 run tol_ref $WING --set time.step=10s --set solver.tolerance=1e-12 > /dev/null
@@ -119,7 +164,9 @@ for tol in 1e-4 1e-6 1e-8 1e-10; do
   w=$(run tol_$tol $WING --set time.step=10s --set solver.tolerance=$tol)
   echo "tolerance,solver.tolerance=$tol,$w,$(curve_error "$TMP/tol_ref" "$TMP/tol_$tol")" >> "$CSV.tmp"
 done
+fi
 
+if has terzaghi; then
 TZ=inputs/terzaghi_1d.yaml
 for c in fixed_stress paper; do
   for dt in 111 55.5 11.1 1 0.1; do
@@ -128,6 +175,26 @@ for c in fixed_stress paper; do
     echo "terzaghi $c,time.step=${dt}s,$w,$(terzaghi_error "$TMP/tz_${c}_$dt" 111)" >> "$CSV.tmp"
   done
 done
+fi
+
+if has bar; then
+BAR="inputs/desiccation_bar_3d.yaml --set discretization.spacing=4mm --set time.end=1hr --set output.times=[1hr]"
+echo "setting,water,damage,cracks,cracks_run,cracks_ref" > "$PARTS"
+# shellcheck disable=SC2086
+w=$(run bar_ref $BAR --set time.step=1s)
+echo "reference time.step=1s,0,0,0,$(tail -n 1 "$TMP/bar_ref/history.csv" | cut -d, -f11),wall $w s" >> "$PARTS"
+for dt in 2 5 20 60; do
+  # shellcheck disable=SC2086
+  w=$(run bar_$dt $BAR --set time.step=${dt}s)
+  echo "bar4mm,time.step=${dt}s,$w,$(bar_error "$TMP/bar_ref" "$TMP/bar_$dt" time.step=${dt}s)" >> "$CSV.tmp"
+done
+for pc in 0.2 0.05 0.01; do
+  # shellcheck disable=SC2086
+  w=$(run bar_a$pc $BAR --set time.step=1s --set time.max_step=5min --set time.min_step=1s \
+    --set time.pressure_change=$pc --set time.bonds_per_step=400)
+  echo "bar4mm adaptive,pressure_change=$pc,$w,$(bar_error "$TMP/bar_ref" "$TMP/bar_a$pc" pressure_change=$pc)" >> "$CSV.tmp"
+done
+fi
 
 mv "$CSV.tmp" "$CSV"
 "$PLOT" "$CSV" "$OUT/speed_vs_error.png"
