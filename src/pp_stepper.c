@@ -588,14 +588,17 @@ static int write_history(run *r, int64_t step, double t, double dt, int its, int
  * at most that fraction of the time the bond needs at the last step's rate) — within
  * [min_step, max_step].  Every
  * measure is a maximum or a count, so the steps are the same at any thread count. */
-static double next_step(run *r, double h, double proposed, int64_t broken, double dprel) {
+static double next_step(run *r, double h, double proposed, int shortened, int64_t broken,
+                        double dprel) {
   const pp_scene *s = r->s;
   double f = 2.0;
   if (s->time.pressure_change > 0 && dprel > 0) f = fmin(f, 0.9 * s->time.pressure_change / dprel);
   if (s->time.bonds_per_step > 0 && broken > 0)
     f = fmin(f, 0.9 * s->time.bonds_per_step / (double)broken);
-  /* a step shortened to land on an output time says nothing against the proposal */
-  double hn = f >= 1 && h < proposed ? proposed : h * fmax(f, 0.25);
+  /* a step shortened to land on an output time (or the end) says nothing against the
+   * proposal.  Whether it was shortened is the loop's flag, not h < proposed: h = (t + dt) − t
+   * can fall an ulp short of dt, and that comparison then held every step at its size */
+  double hn = f >= 1 && shortened ? proposed : h * fmax(f, 0.25);
   if (s->time.approach > 0 && r->solid && r->solid->state) {
     const double sm = pp_solid_max_stretch(r->solid, r->u, r->total);
     /* the approach guards the onset of breakage; once bonds break, bonds_per_step rules
@@ -1147,8 +1150,11 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
   while (t < s->time.end - tiny && (!opts || !opts->max_steps || step < opts->max_steps)) {
     while (next_out < s->output.ntimes && s->output.times[next_out] <= t + tiny) ++next_out;
     double target = fmin(t + dt, s->time.end);
-    if (next_out < s->output.ntimes && s->output.times[next_out] < target + tiny)
+    int shortened = target < t + dt; /* the end (or below: an output time) cuts the step */
+    if (next_out < s->output.ntimes && s->output.times[next_out] < target + tiny) {
+      shortened |= s->output.times[next_out] < target;
       target = s->output.times[next_out];
+    }
     double h = target - t;
     memcpy(r->u_save, r->u, r->nd * sizeof(double));
     if (r->dyn) {
@@ -1251,7 +1257,7 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
       ++next_out;
     }
     if (s->time.adaptive) {
-      dt = next_step(r, h, dt, broken, dprel);
+      dt = next_step(r, h, dt, shortened, broken, dprel);
       if (cuts > 0) --cuts;
     } else if (cuts > 0) { /* grow back towards the scene's step */
       dt = fmin(2 * dt, s->time.step);

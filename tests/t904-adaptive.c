@@ -10,11 +10,18 @@
  *     lands steps on the breakage events).
  *  2. The drying column against fixed 2 s steps (1800 steps): pressure_change 0.05 with
  *     max_step 10 min must take at most 40 steps and keep the suction profile at 1 h within
- *     3e-5 of the reference's largest suction (measured 28 steps, 1.3e-5; fixed 120 s steps, 30
+ *     3e-5 of the reference's largest suction (measured 27 steps, 1.3e-5; fixed 120 s steps, 30
  *     of them, reach 1.4e-5: first order, the step follows the rate).
  *  3. The adaptive step sequence does not depend on the thread count (every measure is a
  *     maximum or a count): the dt column at 1 and 2 threads is identical, to the bit.
  *  4. time.max_step shorter than time.step is a located input error (exit 2).
+ *  5. Unconstrained, the step doubles every step up to max_step: the drying column from
+ *     0.3 s with pressure_change 1000 (never binding) and one output time at the end takes
+ *     0.3, 0.6, 1.2, … 307.2, then 600 s steps, the last one shortened to land on 1 h (each
+ *     step exactly twice the last, to 1e-9).  The step used to stay put whenever (t + dt) − t
+ *     fell an ulp short of dt (0.3, 0.6, 0.6, 1.2, … here; on the bar at 4 mm it held the step
+ *     at 3.9 s for a hundred steps): the controller took it for a step shortened to land on an
+ *     output time.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
@@ -160,6 +167,30 @@ int main(int argc, char **argv) {
     CHECK(e <= 3e-5, "suction error %g", e);
   } else {
     CHECK(0, "missing drying history");
+  }
+
+  /* 5. unconstrained growth */
+  snprintf(args, sizeof args,
+           "%s --set time.step=0.3s --set time.max_step=10min --set time.pressure_change=1000 "
+           "--set 'output.times=[1 hr]'", D);
+  CHECK_EQ(run("grow", args), 0);
+  static hist gh;
+  if (load_history("grow", &gh) && gh.n > 13) {
+    int ok = 1;
+    for (int k = 0; k + 2 < gh.n; ++k) { /* the last step lands on the end */
+      const double want = fmin(2 * gh.dt[k], 600.0);
+      if (fabs(gh.dt[k + 1] - want) > 1e-9 * want) {
+        printf("step %d: %.17g after %.17g (want %.17g)\n", k + 2, gh.dt[k + 1], gh.dt[k], want);
+        ok = 0;
+      }
+    }
+    printf("unconstrained growth: %d steps, first %.3g s, last full %.3g s\n", gh.n, gh.dt[0],
+           gh.dt[gh.n - 2]);
+    CHECK(ok, "the step did not double up to max_step");
+    CHECK(fabs(gh.dt[0] - 0.3) < 1e-12 && fabs(gh.dt[gh.n - 2] - 600) < 1e-9, "first %g, last %g",
+          gh.dt[0], gh.dt[gh.n - 2]);
+  } else {
+    CHECK(0, "missing growth history (%d rows)", gh.n);
   }
 
   /* 4. bad bounds */
