@@ -23,8 +23,11 @@
 #    first cracks and their growth), fixed 2 s … 60 s and adaptive (time.pressure_change,
 #    time.bonds_per_step 400, steps of 1 s to 5 min), against fixed 1 s (the paper's step);
 #    error = the largest of three relative errors at 1 h: the water mass (against the water
-#    the reference lost), the damage on the probe lines (Σ|ζ − ζ_ref| / Σ ζ_ref) and the
-#    crack count; each is also printed (bar_parts.csv).
+#    the reference lost), the mean damage of each probe line (top layer at the outer face
+#    and on the axis, lowest layer on the axis) and the crack count; each is written to
+#    bar_parts.csv, with the pointwise damage difference on the lines (Σ|ζ − ζ_ref| / Σ ζ_ref)
+#    beside them.  The pointwise one is not a measure of the step's error: the uniform bar's
+#    cracks localise where round-off tips them, so two runs crack at different x.
 # CASES="drying wing tolerance terzaghi bar" (the default) picks cases; with a subset, the
 # other cases' rows of an existing OUT_DIR/speed_vs_error.csv are kept (from their own run).
 # Each wall time is one whole `periporo run` (model build included), all in this invocation.
@@ -100,10 +103,16 @@ bar_error() {
     file == 4 { z[$2 "," $3 "," $4 "," $5] = $d }
     END { ew = (m - mr) / (m0 - mr); if (ew < 0) ew = -ew
       num = 0; den = 0
-      for (k in zr) { if (!(k in z)) { num = 1e300; break } dd = z[k] - zr[k]; num += dd < 0 ? -dd : dd; den += zr[k] }
-      ed = den > 0 ? num / den : num; ec = cc - cr; if (ec < 0) ec = -ec; ec /= (cr > 1 ? cr : 1)
-      e = ew; if (ed > e) e = ed; if (ec > e) e = ec; if (e == 0) e = 1e-16
-      printf "%s,%.4g,%.4g,%.4g,%d,%d\n", name, ew, ed, ec, cc, cr >> parts
+      for (k in zr) {
+        if (!(k in z)) { num = 1e300; break }
+        split(k, f, ","); sr[f[1]] += zr[k]; sz[f[1]] += z[k]
+        dd = z[k] - zr[k]; num += dd < 0 ? -dd : dd; den += zr[k] }
+      ep = den > 0 ? num / den : num
+      el = 0
+      for (l in sr) { dd = sz[l] - sr[l]; if (dd < 0) dd = -dd; dd = sr[l] > 0 ? dd / sr[l] : dd; if (dd > el) el = dd }
+      ec = cc - cr; if (ec < 0) ec = -ec; ec /= (cr > 1 ? cr : 1)
+      e = ew; if (el > e) e = el; if (ec > e) e = ec; if (e == 0) e = 1e-16
+      printf "%s,%.4g,%.4g,%.4g,%d,%d,%.4g\n", name, ew, el, ec, cc, cr, ep >> parts
       printf "%.4g", e }' "$1/history.csv" "$2/history.csv" "$1/probes.csv" "$2/probes.csv"
 }
 
@@ -179,10 +188,10 @@ fi
 
 if has bar; then
 BAR="inputs/desiccation_bar_3d.yaml --set discretization.spacing=4mm --set time.end=1hr --set output.times=[1hr]"
-echo "setting,water,damage,cracks,cracks_run,cracks_ref" > "$PARTS"
+echo "setting,water,damage_lines,cracks,cracks_run,cracks_ref,damage_pointwise" > "$PARTS"
 # shellcheck disable=SC2086
 w=$(run bar_ref $BAR --set time.step=1s)
-echo "reference time.step=1s,0,0,0,$(tail -n 1 "$TMP/bar_ref/history.csv" | cut -d, -f11),wall $w s" >> "$PARTS"
+echo "reference time.step=1s (wall $w s),0,0,0,$(tail -n 1 "$TMP/bar_ref/history.csv" | cut -d, -f11),,0" >> "$PARTS"
 for dt in 2 5 20 60; do
   # shellcheck disable=SC2086
   w=$(run bar_$dt $BAR --set time.step=${dt}s)

@@ -11,10 +11,11 @@
  * damage (the fraction of a point's bond volume lost):
  *  - bonds break before 3000 s (history.csv);
  *  - top first: at the first snapshot with damage on any line, ζ(top_edge) > 0 and
- *    ζ(bottom_axis) ≤ ζ(top_edge) / 4 (measured: the bottom is still intact then);
+ *    ζ(bottom_axis) ≤ ζ(top_edge) / 4 (measured: 0.0020 against 0.0133 at 2660 s; the step
+ *    that breaks the first bonds runs a cascade down from the top before the snapshot);
  *  - then downward: at 3000 s ζ(bottom_axis) > 0.
  * Not asserted: the paper's "outer face first".  At the first damaged snapshot the outer
- * face's line and the axis's are damaged alike (0.0075 and 0.0082 in one run): printed only.
+ * face's line and the axis's are damaged alike (0.0133 and 0.0124 in one run): printed only.
  * Letting the floor's bonds break (`--set boundary.base.unbreakable=0`) makes the base crack
  * first and fails the second check: bonds next to the floor break from 1,958 s, and at the
  * first damaged snapshot (2600 s) only the bottom line is damaged.
