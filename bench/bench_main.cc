@@ -339,7 +339,7 @@ void BM_flow_matrix_bar3d(benchmark::State &state) {
 // side; their difference over kSteps is the cost of a step in the running state (set-up,
 // ordering, analysis and the first factorisation cancel).  No pictures, no field files.
 void BM_coupled_step_bar3d(benchmark::State &state) {
-  constexpr int kSteps = 4;
+  constexpr int kSteps = 16;
   const std::string path = std::string(PP_INPUTS_DIR) + "/desiccation_bar_3d.yaml";
   const char *sets[] = {"output.pictures=false", "output.times=[6 hr]"};
   pp_scene *s = nullptr;

@@ -15,7 +15,7 @@
 #include "periporo/error.h"
 #include "periporo/picture.h"
 
-#define MAXC 8
+#define MAXC 10 /* the picture module's colour cycle (tab10) */
 #define MAXP 64
 
 int main(int argc, char **argv) {
@@ -35,7 +35,10 @@ int main(int argc, char **argv) {
     int k = 0;
     while (k < nc && strcmp(names[k], c)) ++k;
     if (k == nc) {
-      if (nc == MAXC) continue;
+      if (nc == MAXC) {
+        fprintf(stderr, "periporo-plot-csv: more than %d cases; '%s' is not drawn\n", MAXC, c);
+        continue;
+      }
       snprintf(names[nc++], sizeof names[0], "%s", c);
     }
     if (np[k] < MAXP) x[k][np[k]] = log10(wall), y[k][np[k]] = log10(err), np[k]++;
