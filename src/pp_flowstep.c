@@ -547,9 +547,17 @@ void pp_flowstep_accept(pp_flowstep *f) {
   if (f->ndof > 0) local_rates(f);
 }
 
+/* Also release the points the undone step held at their suction limit.  A point held at the
+ * last accepted step sits at p_n = −s_max; one the undone step held has −p_n < s_max (at an
+ * accept, −p ≥ s_max always switches the point to held).  Left held, such a point would keep
+ * the wetter p_n as a prescribed pressure for the rest of the run: a spring that fed its
+ * drying neighbours and all but stopped the bar's evaporation after its cracking steps. */
 void pp_flowstep_undo(pp_flowstep *f) {
-  for (pp_idx i = 0; i < f->n; ++i)
-    if (porous(f, i)) f->pr[i] = f->pn[i], f->pstar[i] = f->pn[i];
+  for (pp_idx i = 0; i < f->n; ++i) {
+    if (!porous(f, i)) continue;
+    f->pr[i] = f->pn[i], f->pstar[i] = f->pn[i];
+    if (f->held[i] && -f->pn[i] < f->smax[i]) f->held[i] = 0;
+  }
 }
 
 const double *pp_flowstep_pressure(const pp_flowstep *f) { return f->pr; }

@@ -18,6 +18,7 @@ quick_tests = [
   't409-solid-cracks',
   't501-fluid-retention',
   't502-fluid-flow',
+  't510-evaporation-undo',
   't601-picture',
 ]
 

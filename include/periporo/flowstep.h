@@ -101,7 +101,7 @@ double pp_flowstep_change(const pp_flowstep *f, const double *zeta, pp_idx *wher
 /** Accept the step: p_n ← p, θ_n ← θ, refresh S_r,n, χ_n, Q_n; add to the water balance. */
 void pp_flowstep_accept(pp_flowstep *f);
 
-/** Undo the step being tried (p ← p_n). */
+/** Undo the step being tried (p ← p_n; points it held at their suction limit are released). */
 void pp_flowstep_undo(pp_flowstep *f);
 
 /** Current pressure p (n; 0 at non-porous points) and saturation S_r (n). */
