@@ -122,8 +122,8 @@ static int cmp_u64(const void *a, const void *b) {
 }
 
 /* The elimination order: CHOLMOD's fill-reducing order of the point pattern restricted to the
- * points with a free component (a block matrix orders like its point graph), then each
- * row's upper entries sorted by rank. */
+ * points with a free component (a block matrix orders like its point graph); the DOFs
+ * numbered point by point in it; then each row's upper entries sorted by rank. */
 static int point_order(pp_newton *nw, const uint8_t *prescribed) {
   const pp_csr *P = nw->prob.pattern;
   const int dim = nw->dim;
@@ -161,7 +161,17 @@ static int point_order(pp_newton *nw, const uint8_t *prescribed) {
   if (m > 0) PP_TRY(rc, pp_chol_fill_order(&A, perm, &name));
   nw->order_name = name;
   for (pp_idx i = 0; i < n; ++i) nw->rank[i] = -1;
-  for (pp_idx k = 0; k < m; ++k) nw->rank[pt[perm[k]]] = k;
+  for (size_t k = 0; k < (size_t)n * (size_t)dim; ++k) nw->dof[k] = -1;
+  int64_t ndof = 0;
+  for (pp_idx k = 0; k < m; ++k) {
+    const pp_idx i = pt[perm[k]];
+    nw->rank[i] = k;
+    for (int a = 0; a < dim; ++a) {
+      const size_t d = (size_t)i * (size_t)dim + (size_t)a;
+      if (!(prescribed && prescribed[d])) nw->dof[d] = (int32_t)ndof++;
+    }
+  }
+  nw->ndof = ndof;
 
   /* each row's upper entries, by rank (rank < 2^31 and offsets < 2^32 pack in 64 bits) */
   const pp_idx *rk = nw->rank;
@@ -436,21 +446,8 @@ int pp_newton_create(const pp_newton_problem *prob, const uint8_t *prescribed,
     const int64_t len = prob->pattern->ptr[i + 1] - prob->pattern->ptr[i];
     nw->maxrow = len > nw->maxrow ? len : nw->maxrow;
   }
-  PP_TRY(rc, point_order(nw, prescribed));
-  pp_idx *by_rank = NULL; /* the points with DOFs in elimination order */
-  PP_TRY(rc, pp_alloc((size_t)prob->n + 1, sizeof *by_rank, (void **)&by_rank, "elimination order"));
-  pp_idx m = 0;
-  for (pp_idx i = 0; i < prob->n; ++i)
-    if (nw->rank[i] >= 0) by_rank[nw->rank[i]] = i, ++m;
-  for (size_t k = 0; k < nd; ++k) nw->dof[k] = -1;
-  int64_t c = 0;
-  for (pp_idx q = 0; q < m; ++q)
-    for (int a = 0; a < prob->dim; ++a) {
-      const size_t k = (size_t)by_rank[q] * (size_t)prob->dim + (size_t)a;
-      if (!(prescribed && prescribed[k])) nw->dof[k] = (int32_t)c++;
-    }
-  free(by_rank);
-  nw->ndof = c;
+  PP_TRY(rc, point_order(nw, prescribed)); /* rank, dof, ndof, uptr, uent */
+  const int64_t c = nw->ndof;
   PP_TRY(rc, pp_alloc((size_t)c + 1, sizeof(int64_t), (void **)&nw->dof_pt, "DOF map"));
   for (size_t k = 0; k < nd; ++k)
     if (nw->dof[k] >= 0) nw->dof_pt[nw->dof[k]] = (int64_t)k;
