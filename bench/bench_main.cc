@@ -25,6 +25,7 @@
 extern "C" {
 #include "periporo/bonds.h"
 #include "periporo/cells.h"
+#include "periporo/cholesky.h"
 #include "periporo/error.h"
 #include "periporo/fluid.h"
 #include "periporo/model.h"
@@ -404,6 +405,7 @@ BENCHMARK(BM_neighbours_block1m)
 
 int main(int argc, char **argv) {
   benchmark::Initialize(&argc, argv);
+  pp_chol_serial_blas(); // as periporo run does
   benchmark::AddCustomContext("periporo_version", PP_VERSION);
   benchmark::AddCustomContext("omp_threads", std::to_string(threads()));
   benchmark::RunSpecifiedBenchmarks();

@@ -45,6 +45,10 @@
 
 #include "periporo/error.h"
 
+/* OpenBLAS's extension (cblas.h declares it, but where cblas.h lives differs between its
+ * pthread and OpenMP builds) */
+void openblas_set_num_threads(int num_threads);
+
 /* The int flavour of CHOLMOD reads pp_idx arrays in place only if they are the same type. */
 _Static_assert(sizeof(int) == sizeof(pp_idx), "pp_idx must be CHOLMOD's int");
 
@@ -300,6 +304,10 @@ fail:
 }
 
 /* ------------------------------------------------------------------ life cycle */
+
+void pp_chol_serial_blas(void) {
+  if (!getenv("OPENBLAS_NUM_THREADS")) openblas_set_num_threads(1);
+}
 
 int pp_chol_create(pp_chol **out) {
   *out = NULL;

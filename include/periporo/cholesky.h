@@ -45,6 +45,15 @@ typedef struct {
   double t_analyse, t_factorise, t_solve, t_pcg;
 } pp_chol_stats;
 
+/**
+ * Run the dense kernels inside CHOLMOD (OpenBLAS's own thread pool, separate from OpenMP's)
+ * on one thread, unless OPENBLAS_NUM_THREADS says otherwise.  Why: OpenBLAS's factor kernels
+ * round differently with 1 and 2 threads, which made a run's steps depend on the thread
+ * count; its idle threads spin in sched_yield against OpenMP's; and a run asked for one
+ * thread then really uses one.  Process-wide: call it once, before the first factorisation.
+ */
+void pp_chol_serial_blas(void);
+
 /** Create a solver.  @return 0, PP_ERR_NOMEM */
 int pp_chol_create(pp_chol **out);
 

@@ -27,6 +27,7 @@
 #include <omp.h>
 #endif
 
+#include "periporo/cholesky.h"
 #include "periporo/error.h"
 #include "periporo/model.h"
 #include "periporo/output.h"
@@ -429,6 +430,7 @@ int main(int argc, char **argv) {
 #ifdef _OPENMP
   if (o.threads > 0) omp_set_num_threads(o.threads);
 #endif
+  pp_chol_serial_blas();
   if (!strcmp(o.cmd, "keys")) {
     fputs(pp_scene_reference_markdown(), stdout);
     return 0;
