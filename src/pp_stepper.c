@@ -1214,8 +1214,11 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
         r->v[k] = r->vn[k] + 0.5 * h * (r->an[k] + r->a[k]);
       }
     }
-    /* accept */
-    cascade_cuts = 0;
+    /* accept.  The halvings count towards a snap-back until a step breaks bonds or is back at
+     * its size: the shorter steps accepted on the way (none breaks a bond) must not restart
+     * the count, or each buys another max_resolves of re-solves (the wing crack at 2 mm made
+     * four failed tries of 51 before its 67-re-solve snap-back) */
+    if (broken > 0 || cuts == 0) cascade_cuts = 0;
     pp_idx dp_at = -1;
     if (r->solid) pp_solid_damage(r->solid, r->zeta);
     const double dprel = r->fs ? pp_flowstep_change(r->fs, r->solid ? r->zeta : NULL, &dp_at) : 0.0;
