@@ -8,18 +8,25 @@
 #    centre (70.6 mm) in both directions, so that no lattice point lies on it at any of the
 #    spacings 0.25, 0.5, 1, 2, 3 mm;
 #  - loading regions: 10 x 10 mm corner squares, moved apart along the diagonal;
-#  - critical stretch: provisional, to be calibrated so that cracks grow between the paper's
-#    snapshots at u = 0.021, 0.025 and 0.027 mm;
+#  - fracture energy 0.717 J/m^2 (the paper gives neither it nor a critical stretch): the
+#    critical stretch 8e-4 at 1 mm (MODEL.md's 2D relation; s_cr goes as 1/sqrt(horizon), so
+#    5.7e-4 at 2 mm).  Calibrated at 1 mm with the water on: the cracking times scale with
+#    s_cr (first bonds and snap-back at 931 and 1,594 s with s_cr = 5e-4, at 1,210 and
+#    2,072 s with 6.5e-4: t proportional to s_cr to 0.1 %), and 8e-4 puts the first broken
+#    bonds at the tips before the paper's first snapshot (u = 0.021 mm, t = 2100 s), their
+#    growth before the second (0.025 mm) and the snap-back that runs the crack across the
+#    specimen before the third (0.027 mm); README says what each snapshot shows;
 #  - bonds within 10 mm of the loading regions never break (no crushing of the grips; with
 #    smaller grips or zones the corners, not the pre-crack tips, crack first);
-#  - physics.flow is off for now: the run is the dry solid with the pore water frozen at its
-#    initial state (q = p'_0 + S_r(s_0) s_0 in every bond) until the coupled flow step lands.
+#  - the run is the paper's coupled one, and the total stretch breaks bonds (the default
+#    with water; MODEL.md).  `--set physics.flow=false` runs the dry solid instead (pore
+#    water frozen at its initial state, the kinematic stretch).
 name: oblique_crack_2d
 dimension: 2
 
 physics:
   mechanics: true
-  flow: false
+  flow: true
   fracture: true
 
 geometry:
@@ -43,8 +50,7 @@ material:
     n: 1.785
     air_entry: 500 kPa
   fracture:
-    critical_stretch: 5e-4
-    stretch: kinematic
+    fracture_energy: 0.717 J/m^2
 
 initial:
   suction: 50 kPa

@@ -9,8 +9,8 @@
 #  - drying: the 1D drying column (flow only), time.step 120 s … 2 s, against the same scene
 #    at 0.5 s; error = largest |suction − reference| over the probe line at 1 h, relative to
 #    the reference's largest suction.
-#  - wing3mm: the dry wing crack at 3 mm, time.step 50 s … 2 s, against 0.5 s (the scene's
-#    own step); error = the L1-in-time difference of the reaction curve, relative.
+#  - wing3mm: the dry wing crack at 3 mm (physics.flow=false), time.step 50 s … 2 s, against
+#    0.5 s (the scene's own step); error = the L1-in-time difference of the reaction curve, relative.
 #  - the same two with adaptive steps (time.pressure_change; time.approach and
 #    time.bonds_per_step), each against the same reference.
 #  - tolerance: the wing crack at 3 mm and 10 s steps with the Newton tolerance 1e-4 … 1e-10,
@@ -146,7 +146,7 @@ for pc in 0.2 0.05 0.01; do
 done
 fi
 
-WING="inputs/oblique_crack_2d.yaml --set discretization.spacing=3mm"
+WING="inputs/oblique_crack_2d.yaml --set discretization.spacing=3mm --set physics.flow=false"
 if has wing; then
 # shellcheck disable=SC2086
 run wing_ref $WING --set time.step=0.5s > /dev/null

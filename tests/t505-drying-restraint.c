@@ -120,13 +120,6 @@ typedef struct {
   double bonds, broken, damage, wall;
 } summary;
 
-static double json_num(const char *buf, const char *key) {
-  char pat[128];
-  snprintf(pat, sizeof pat, "\"%s\": ", key);
-  const char *at = buf ? strstr(buf, pat) : NULL;
-  return at ? atof(at + strlen(pat)) : NAN;
-}
-
 static summary read_summary(const char *out) {
   char path[1200];
   snprintf(path, sizeof path, "%s/%s/summary.json", dir, out);

@@ -81,10 +81,10 @@ int main(int argc, char **argv) {
   CHECK_EQ(run("check %s --json", "../inputs/oblique_crack_2d.yaml"), 0);
   CHECK_EQ(json_int("points"), 19881);
   CHECK_EQ(json_int("dofs_mechanics"), 2 * 19881 - 2 * 100 * 2);
-  CHECK_EQ(json_int("dofs_flow"), 0); /* the shipped scene runs dry for now */
+  CHECK_EQ(json_int("dofs_flow"), 19881); /* the shipped scene is the coupled one */
   CHECK(json_int("bonds_cut") > 0, "the pre-crack cut no bond");
-  CHECK_EQ(run("check %s --json --set physics.flow=true", "../inputs/oblique_crack_2d.yaml"), 0);
-  CHECK_EQ(json_int("dofs_flow"), 19881);
+  CHECK_EQ(run("check %s --json --set physics.flow=false", "../inputs/oblique_crack_2d.yaml"), 0);
+  CHECK_EQ(json_int("dofs_flow"), 0);
 
   /* --set: 4 mm spacing: 75 x 8 x 5 lattice sites (y centres 2..30 mm, the last on the wall) */
   CHECK_EQ(run("check %s --json --set discretization.spacing=4mm",

@@ -1,7 +1,8 @@
 /*
  * t904-adaptive — adaptive steps buy accuracy per step (argv[1] is the executable).
  *
- *  1. The dry wing crack at 3 mm against a reference at fixed 0.5 s steps (6000 steps).
+ *  1. The dry wing crack at 3 mm (the scene with physics.flow=false) against a reference at
+ *     fixed 0.5 s steps (6000 steps).
  *     Error: the L1-in-time difference of the reaction curve, relative to the reference's
  *     L1 (robust to the time of a load drop, unlike a pointwise norm).  A fixed 5 s step (600
  *     steps) reaches 3.9e-3.  The adaptive run (first step 5 s, max_step 200 s, approach
@@ -125,7 +126,8 @@ int main(int argc, char **argv) {
   static hist ref, fixed, ad, ad1;
 
   /* 1. wing crack */
-  const char *W = "../inputs/oblique_crack_2d.yaml --set discretization.spacing=3mm";
+  const char *W = "../inputs/oblique_crack_2d.yaml --set discretization.spacing=3mm "
+                  "--set physics.flow=false";
   const char *A = "--set time.step=5s --set time.max_step=200s --set time.approach=0.5 "
                   "--set time.bonds_per_step=400";
   char args[2048];
