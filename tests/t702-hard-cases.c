@@ -22,7 +22,9 @@
  *     exactly 100 MPa, suction falls monotonically from the top down, S_r in (0, 1].
  *  5. Brittle cascade: the wing-crack scene at 3 mm with max_resolves 5: the breakage step
  *     (about 870 bonds at once) is cut, then followed as a snap-back that the run reports on
- *     stderr and in summary.json; the run reaches its end.
+ *     stderr and in summary.json; the run reaches its end.  At most three cuts per snap-back
+ *     (measured 6 for 2): the shorter steps accepted while halving towards a snap-back must
+ *     not restart its count of halvings (they did: 19 cuts for the same 2 snap-backs).
  *  6. NaN: moduli of 1e300 Pa overflow the residual at the first step: exit 1 with one line
  *     naming the step, the time, the point and the component, after the step was cut to its
  *     limit; a checkpoint of the last accepted state (t = 0) is written; no field file
@@ -253,6 +255,7 @@ int main(int argc, char **argv) {
   printf("cascade: %g snap-backs, %g step cuts, t_end %g s\n", snaps, cuts, tend);
   CHECK(snaps >= 1, "snapbacks %g", snaps);
   CHECK(cuts >= 2, "step cuts %g", cuts);
+  CHECK(cuts <= 3 * snaps, "%g step cuts for %g snap-backs", cuts, snaps);
   check_finite(dir);
 
   /* 6. NaN: the residual overflows */
