@@ -21,15 +21,7 @@
 #include <sys/wait.h>
 
 #include "check.h"
-
-static char buf[1 << 20];
-
-static double json_num(const char *key) {
-  char pat[128];
-  snprintf(pat, sizeof pat, "\"%s\": ", key);
-  const char *at = strstr(buf, pat);
-  return at ? atof(at + strlen(pat)) : NAN;
-}
+#include "test_files.h"
 
 int main(int argc, char **argv) {
   if (argc < 2) return 1;
@@ -40,12 +32,11 @@ int main(int argc, char **argv) {
   int st = system(cmd);
   CHECK(WIFEXITED(st) && WEXITSTATUS(st) == 0, "run failed");
   snprintf(path, sizeof path, "%s/out/summary.json", dir);
-  FILE *f = fopen(path, "r");
-  size_t n = f ? fread(buf, 1, sizeof buf - 1, f) : 0;
-  buf[n] = '\0';
-  if (f) fclose(f);
-  const double water = json_num("water_mass"), bw = json_num("boundary_water");
-  const double err = json_num("water_balance_error");
+  char *sum = slurp(path, NULL);
+  const double water = json_num(sum, "water_mass"), bw = json_num(sum, "boundary_water");
+  const double err = json_num(sum, "water_balance_error");
+  const double its_newton = json_num(sum, "flow_iterations");
+  free(sum);
   printf("water %.10g kg/m, entered %.10g kg/m, balance error %.3g kg/m\n", water, bw, err);
   CHECK(water > 0, "no water mass");
   CHECK(fabs(err) <= 1e-10 * water, "balance error %g of %g", err, water);
@@ -53,7 +44,7 @@ int main(int argc, char **argv) {
   CHECK(fabs(bw - expect) <= 1e-9 * fabs(expect), "boundary water %.12g vs %.12g", bw, expect);
   /* suction profile at the end, bottom to top */
   snprintf(path, sizeof path, "%s/out/probes.csv", dir);
-  f = fopen(path, "r");
+  FILE *f = fopen(path, "r");
   CHECK(f != NULL, "no probes.csv");
   double last = -1, y = -1;
   int rows = 0, bad = 0;
@@ -77,18 +68,15 @@ int main(int argc, char **argv) {
   CHECK(last > 1e5, "surface suction %g did not rise above the initial 100 kPa", last);
 
   /* the same with modified Picard */
-  const double its_newton = json_num("flow_iterations");
   snprintf(cmd, sizeof cmd,
            "%s run ../inputs/drying_column_1d.yaml --quiet -o %s/picard --set solver.flow_solver=picard "
            "> /dev/null 2>&1", argv[1], dir);
   st = system(cmd);
   CHECK(WIFEXITED(st) && WEXITSTATUS(st) == 0, "picard run failed");
   snprintf(path, sizeof path, "%s/picard/summary.json", dir);
-  f = fopen(path, "r");
-  n = f ? fread(buf, 1, sizeof buf - 1, f) : 0;
-  buf[n] = '\0';
-  if (f) fclose(f);
-  const double its_picard = json_num("flow_iterations");
+  sum = slurp(path, NULL);
+  const double its_picard = json_num(sum, "flow_iterations");
+  free(sum);
   printf("flow iterations: newton %g, picard %g\n", its_newton, its_picard);
   CHECK(its_newton < its_picard, "newton %g iterations, picard %g", its_newton, its_picard);
   {

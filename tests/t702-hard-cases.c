@@ -80,13 +80,10 @@ static void check_finite(const char *dir) {
 
 /* A number after "key": in summary.json. */
 static double summary_num(const char *dir, const char *key) {
-  char p[700], k[128];
+  char p[700];
   snprintf(p, sizeof p, "%s/summary.json", dir);
-  snprintf(k, sizeof k, "\"%s\":", key);
   char *b = slurp(p, NULL);
-  double v = NAN;
-  char *at = b ? strstr(b, k) : NULL;
-  if (at) v = atof(at + strlen(k));
+  const double v = json_num(b, key);
   free(b);
   return v;
 }

@@ -408,9 +408,10 @@ fail:
 }
 
 /*
- * OpenMP threads that spin while waiting fight with OpenBLAS's threads inside CHOLMOD (and
- * with anything else on the machine): on the 2-core development machine a small breakage
- * run took 1.8 s with the default (active) wait policy and 0.37 s with a passive one.
+ * OpenMP threads that spin while waiting fight with anything else on the machine: on the
+ * 2-core development machine a small breakage run took 1.8 s with the default (active) wait
+ * policy and 0.37 s with a passive one (measured while OpenBLAS still ran its own pool of
+ * threads inside CHOLMOD; it now runs on one, pp_chol_serial_blas).
  * libgomp reads OMP_WAIT_POLICY before main runs, so when the user has not chosen a policy
  * the program restarts itself once with OMP_WAIT_POLICY=passive.
  */
