@@ -187,8 +187,8 @@ static int map_style(const char *path, const pp_points *p, const double *field,
 
 /* Drawn position of point i (reference or deformed), 3 components (2D: z = 0). */
 static void point_pos(const pp_points *p, const pp_map_style *s, pp_idx i, double q[3]) {
+  pp_points_site(p, i, q); /* a jittered point is drawn in its lattice cell */
   for (int d = 0; d < 3; ++d) {
-    q[d] = d < p->dim ? p->x[d][i] : 0.0;
     if (s->disp && d < p->dim) /* point-major: disp[i*dim + d] */
       q[d] += s->disp_scale * s->disp[(size_t)i * (size_t)p->dim + (size_t)d];
   }

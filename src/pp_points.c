@@ -80,6 +80,43 @@ static void set_bounds(pp_points *p) {
   }
 }
 
+/* A well-mixed 64-bit hash (splitmix64's finaliser). */
+static uint64_t mix64(uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+/* Site index of coordinate x along axis d (exact for a point at most Δ/4 from its site). */
+static int64_t site_index(const pp_points *p, int d, double x) {
+  return (int64_t)floor((x - p->lo[d]) / p->spacing);
+}
+
+/* Shift every point by a uniform amount in [−a, a] per axis, a function of (seed, the
+ * point's site, axis) only.  The bounds stay the lattice's (points move at most Δ/4). */
+static void jitter_points(pp_points *p, double a, uint64_t seed, const int64_t ns[3]) {
+  const int dim = p->dim;
+#pragma omp parallel for default(none) shared(p, a, seed, ns, dim) schedule(static)
+  for (pp_idx i = 0; i < p->n; ++i) {
+    int64_t site = 0;
+    for (int d = dim - 1; d >= 0; --d) site = site * ns[d] + site_index(p, d, p->x[d][i]);
+    for (int d = 0; d < dim; ++d) {
+      const uint64_t z = mix64(mix64(seed * 0x9E3779B97F4A7C15ull + (uint64_t)site) + (uint64_t)d);
+      const double r = (double)(z >> 11) * 0x1p-53; /* [0, 1) */
+      p->x[d][i] += a * (2.0 * r - 1.0);
+    }
+  }
+  p->jitter = a;
+  p->lattice = false;
+}
+
+void pp_points_site(const pp_points *p, pp_idx i, double q[3]) {
+  for (int d = 0; d < 3; ++d) q[d] = d < p->dim ? p->x[d][i] : 0.0;
+  if (!(p->jitter > 0)) return;
+  for (int d = 0; d < p->dim; ++d)
+    q[d] = p->lo[d] + ((double)site_index(p, d, q[d]) + 0.5) * p->spacing;
+}
+
 int pp_points_from_array(int dim, pp_idx n, const double *xs, double vol, pp_points **out) {
   PP_CALL(pp_points_alloc(dim, n, out));
   pp_points *p = *out;
@@ -251,9 +288,10 @@ int pp_points_from_scene(const pp_scene *s, pp_points **out) {
   }
   set_bounds(p);
 
-  /* ---- boundary regions */
+  /* ---- boundary regions (of the sites), then the jitter */
   PP_CHECK(s->nregions <= 32, PP_ERR_INPUT, "%s: more than 32 boundary regions", s->path);
   for (int r = 0; r < s->nregions; ++r) PP_TRY(rc, select_region(s, r, p));
+  if (s->disc.jitter > 0) jitter_points(p, s->disc.jitter, (uint64_t)s->disc.seed, ns);
 
   free(plane_count);
   *out = p;

@@ -225,7 +225,7 @@ static int read_cracks(pp_scene_ctx *c, const pp_sect *geo) {
 
 /* ---------------------------------------------------------------- discretization, material */
 
-/** discretization: spacing (required), horizon ratio, partial-volume rule.  disc.src cites
+/** discretization: spacing (required), horizon ratio, partial-volume rule, jitter and seed.  disc.src cites
  * the spacing, which is what later layers complain about (too coarse for the body, ...). */
 static int read_disc(pp_scene_ctx *c, const pp_sect *root) {
   pp_scene *s = c->s;
@@ -237,6 +237,13 @@ static int read_disc(pp_scene_ctx *c, const pp_sect *root) {
   int pv = 0;
   PP_CALL(pp_scene_read_enum(&ds, "partial_volume", false, &pv));
   s->disc.partial_volume = pv == 1 ? PP_PARTIAL_LINEAR : PP_PARTIAL_NONE;
+  PP_CALL(pp_scene_read_num(&ds, "jitter", false, &s->disc.jitter));
+  PP_CALL(pp_scene_read_int(&ds, "seed", false, &s->disc.seed));
+  if (s->disc.jitter > 0.25 * s->disc.spacing)
+    return SCENE_ERR(pp_scene_sect_node(&ds, "jitter")->src,
+                     "discretization.jitter = %g m is more than a quarter of the spacing (%g m); "
+                     "lower it to at most %g m",
+                     s->disc.jitter, s->disc.spacing, 0.25 * s->disc.spacing);
   return 0;
 }
 

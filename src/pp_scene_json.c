@@ -277,7 +277,9 @@ char *pp_scene_to_json(const pp_scene *s) {
   put_num(&b, "spacing", s->disc.spacing);
   put(&b, ",");
   put_num(&b, "horizon_ratio", s->disc.horizon_ratio);
-  put(&b, ",\"partial_volume\":\"%s\"}", partial[s->disc.partial_volume == PP_PARTIAL_LINEAR]);
+  put(&b, ",\"partial_volume\":\"%s\",", partial[s->disc.partial_volume == PP_PARTIAL_LINEAR]);
+  put_num(&b, "jitter", s->disc.jitter);
+  put(&b, ",\"seed\":%d}", s->disc.seed);
   put_material(&b, s);
   /* initial state: p'_0 as resolved (computed from S_r(s_0) unless given) */
   put(&b, ",\"initial\":{");

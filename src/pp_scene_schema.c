@@ -102,6 +102,11 @@ static const pp_key_def keys[] = {
      DEF(3.05), .def = "3.05", .meaning = "horizon / spacing"},
     {.path = "discretization.partial_volume", .kind = PP_K_ENUM, .choices = "none,linear",
      .def = "none", .meaning = "partial-volume correction of bonds near the horizon edge"},
+    {.path = "discretization.jitter", .kind = PP_K_NUM, D_LEN, .lo_kind = '[', .lo = 0, DEF(0),
+     .def = "0 m", .meaning = "largest random shift of a point from its lattice site, per axis (<= spacing/4)"},
+    {.path = "discretization.seed", .kind = PP_K_INT, .lo_kind = '[', .lo = 0, .hi_kind = ']',
+     .hi = 2147483647, DEF(1),
+     .def = "1", .meaning = "seed of the jitter's random shifts"},
 
     /* ---- material: solid, water, retention, fracture */
     {.path = "material", .kind = PP_K_MAP, .def = "-", .meaning = "solid and water properties"},

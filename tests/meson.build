@@ -9,6 +9,7 @@ quick_tests = [
   't202-bonds-brute',
   't203-bonds-lattice',
   't204-bonds-precrack',
+  't205-points-jitter',
   't301-csr-predict',
   't302-cholesky',
   't401-solid-lps',

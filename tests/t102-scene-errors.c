@@ -125,6 +125,8 @@ static const bad_row rows[] = {
      "bad.yaml:7:27:", "discretization.spacing = '-2 mm' is out of range; use a value > 0"},
     {"horizon_ratio < 1", HEAD "discretization: {spacing: 1 mm, horizon_ratio: 0.5}\n" MECH TIME,
      "bad.yaml:7:48:", "use a value >= 1"},
+    {"jitter > spacing/4", HEAD "discretization: {spacing: 1 mm, jitter: 0.3 mm}\n" MECH TIME,
+     "bad.yaml:7:41:", "more than a quarter of the spacing (0.001 m); lower it to at most 0.00025 m"},
     {"porosity outside (0,1)", HEAD DISC MECH "  porosity: 1.5\n" TIME,
      "bad.yaml:11:13:", "material.porosity = '1.5' is out of range; use a value in (0, 1)"},
     {"dimension 4", "name: t\ndimension: 4\n", "bad.yaml:2:12:", "use a value in [2, 3]"},

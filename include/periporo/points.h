@@ -53,21 +53,32 @@ typedef struct {
   uint8_t *flags; /**< PP_PT_* bits */
   uint32_t *regions; /**< bit r set: the point belongs to boundary region r of the scene */
 
-  /* lattice description (all clouds built from scenes are lattices) */
+  /* lattice description (all clouds built from scenes are lattices, jittered or not) */
   bool lattice;   /**< true: every point sits on the lattice lo + (k + ½)Δ */
   double spacing; /**< Δ, m */
+  double jitter;  /**< > 0: every point lies within `jitter` (≤ Δ/4) of its lattice site, per
+                       axis (then `lattice` is false); 0 otherwise */
   double lo[3], hi[3]; /**< bounding box of the points' cells (lattice sites ± Δ/2), m */
 } pp_points;
 
 /**
  * Generate the lattice points of a scene's boxes, in lattice order, with volumes, box index
  * and flags, and select the boundary regions (an empty region is an input error citing the
- * scene).  Call pp_cells_renumber() afterwards to put them in cell order.
+ * scene).  With discretization.jitter j > 0 each point is then moved from its site by an
+ * independent uniform shift in [−j, j] per axis, drawn from a hash of (seed, the site's
+ * lattice index, axis): the same cloud at any thread count.  Boxes, regions
+ * and volumes (Δ^d) are those of the sites.  Call pp_cells_renumber() afterwards to put them in cell order.
  * @param[in]  scene  validated scene
  * @param[out] out    the cloud (pp_points_destroy)
  * @return 0, PP_ERR_INPUT (region selects no point, too many points), PP_ERR_NOMEM
  */
 int pp_points_from_scene(const pp_scene *scene, pp_points **out);
+
+/**
+ * The lattice site of point i (its position when the cloud is an exact lattice; the site it
+ * was shifted from when jittered): where pictures draw its cell.
+ */
+void pp_points_site(const pp_points *p, pp_idx i, double q[3]);
 
 /**
  * A cloud from explicit positions (tests, benchmarks): xs is n × dim, row-major; every
