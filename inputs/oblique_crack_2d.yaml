@@ -8,14 +8,22 @@
 #    centre (70.6 mm) in both directions, so that no lattice point lies on it at any of the
 #    spacings 0.25, 0.5, 1, 2, 3 mm;
 #  - loading regions: 10 x 10 mm corner squares, moved apart along the diagonal;
-#  - fracture energy 0.717 J/m^2 (the paper gives neither it nor a critical stretch): the
-#    critical stretch 8e-4 at 1 mm (MODEL.md's 2D relation; s_cr goes as 1/sqrt(horizon), so
-#    5.7e-4 at 2 mm).  Calibrated at 1 mm with the water on: the cracking times scale with
-#    s_cr (first bonds and snap-back at 931 and 1,594 s with s_cr = 5e-4, at 1,210 and
-#    2,072 s with 6.5e-4: t proportional to s_cr to 0.1 %), and 8e-4 puts the first broken
-#    bonds at the tips before the paper's first snapshot (u = 0.021 mm, t = 2100 s), their
-#    growth before the second (0.025 mm) and the snap-back that runs the crack across the
-#    specimen before the third (0.027 mm); README says what each snapshot shows;
+#  - the lattice jittered by up to 0.1 mm per axis (0.1 spacing at 1 mm, 0.05 at 2 mm;
+#    discretization.jitter).  On the exact square lattice the crack leaves the tips along
+#    the pre-crack's line, which is a lattice axis, and crosses in a shallow S (4-5 degrees
+#    off it, 1 mm); with the jitter it turns towards the diagonal opposite to the loading
+#    one, as the paper observes (README, Scenes).  `--set discretization.jitter=0` gives the
+#    exact lattice (and below 0.4 mm spacing the jitter must shrink to a quarter of it);
+#  - fracture energy 0.80 J/m^2 (the paper gives neither it nor a critical stretch): the
+#    critical stretch 8.45e-4 at 1 mm (MODEL.md's 2D relation; s_cr goes as
+#    1/sqrt(horizon), so 6.0e-4 at 2 mm).  Calibrated at 1 mm with the water on: the
+#    cracking times scale with s_cr (exact lattice: first bonds and snap-back at 931 and
+#    1,594 s with s_cr = 5e-4, at 1,210 and 2,072 s with 6.5e-4, t proportional to s_cr to
+#    0.1 %).  The exact lattice's 0.717 J/m^2 (s_cr 8e-4) snapped back at 2,454 s on the
+#    jittered one, before the paper's second snapshot; 0.80 puts the first broken bonds at
+#    the tips before its first snapshot (u = 0.021 mm, t = 2100 s), their growth before the
+#    second (0.025 mm) and the snap-back that runs the crack across the specimen before the
+#    third (0.027 mm); README says what each snapshot shows;
 #  - bonds within 10 mm of the loading regions never break (no crushing of the grips; with
 #    smaller grips or zones the corners, not the pre-crack tips, crack first);
 #  - the run is the paper's coupled one, and the total stretch breaks bonds (the default
@@ -38,6 +46,7 @@ geometry:
 discretization:
   spacing: 1 mm
   horizon_ratio: 3.05
+  jitter: 0.1 mm
 
 material:
   density: 2000 kg/m^3
@@ -50,7 +59,7 @@ material:
     n: 1.785
     air_entry: 500 kPa
   fracture:
-    fracture_energy: 0.717 J/m^2
+    fracture_energy: 0.80 J/m^2
 
 initial:
   suction: 50 kPa

@@ -3,16 +3,17 @@
  * completion: the crack grows from the pre-crack's tips between the paper's snapshots.
  *
  * inputs/oblique_crack_2d.yaml at Δ = 2 mm (5,041 points; its fracture energy gives
- * s_cr = 5.7e-4 there) with 5 s steps to the scene's end, 3000 s, outputs at the paper's
+ * s_cr = 6.0e-4 there, its 0.1 mm jitter is 0.05Δ) with 5 s steps to the scene's end, 3000 s, outputs at the paper's
  * first two snapshots (u = 0.021 and 0.025 mm: 2100 s, 2500 s) and at the end.  The scene's
  * probes sit 3.6 mm beyond each tip on the pre-crack's line (tip_left, tip_right), 44 mm
  * above and below the centre (above, below) and just outside the lower grip's unbreakable
  * zone (grip_low).  Asserted (damage is the fraction of a point's bond volume lost):
  *  - the run ends at 3000 s and bonds broke (summary.json);
- *  - at 2100 s neither tip probe is cracked through, ζ < 0.25 (measured 0 and 0.11: the
- *    first bonds break at the tips from 1,765 s), at 2500 s both are, ζ ≥ 0.25 (a crack
- *    running through a point takes about a third of its family at this horizon: measured
- *    0.39): the crack grew at the tips between the two snapshots;
+ *  - at 2100 s neither tip probe is cracked through, ζ < 0.25 (measured 0 and 0: the
+ *    first bonds break at the tips from 1,666 s with the scene's 0.5 s steps), at 2500 s
+ *    both are, ζ ≥ 0.25 (a crack running through a point takes about a third of its family
+ *    at this horizon: measured 0.44 and 0.39): the crack grew at the tips between the two
+ *    snapshots;
  *  - at all three times the probes above, below and by the grip are intact, ζ = 0 (the
  *    crack did not start from the grips or wander across the specimen).  At Δ = 3 mm the
  *    lattice cracks at the grip first: the scene needs Δ ≤ 2 mm, as README says;

@@ -5,11 +5,12 @@
  *     fixed 0.5 s steps (6000 steps).
  *     Error: the L1-in-time difference of the reaction curve, relative to the reference's
  *     L1 (robust to the time of a load drop, unlike a pointwise norm).  A fixed 5 s step (600
- *     steps) reaches 3.8e-3.  The adaptive run (first step 5 s, max_step 200 s, approach
+ *     steps) reaches 1.7e-3.  The adaptive run (first step 5 s, max_step 200 s, approach
  *     0.5, bonds_per_step 400) must take fewer steps than that fixed run and reach an error
- *     at most a tenth of the fixed run's (measured: 285 steps, 1.6e-6 with the scene's
- *     fracture energy; 260 steps and 1.1e-6 at s_cr = 5e-4: the approach target lands steps
- *     on the breakage events).
+ *     at most a tenth of the fixed run's (measured: 270 steps, 1.2e-6 with the scene's
+ *     fracture energy and jitter; 285 steps and 1.6e-6 on the exact lattice at 0.717 J/m^2,
+ *     260 and 1.1e-6 at s_cr = 5e-4: the approach target lands steps on the breakage
+ *     events).
  *  2. The drying column against fixed 2 s steps (1800 steps): pressure_change 0.05 with
  *     max_step 10 min must take at most 40 steps and keep the suction profile at 1 h within
  *     3e-5 of the reference's largest suction (measured 27 steps, 1.3e-5; fixed 120 s steps, 30
