@@ -29,23 +29,11 @@
 #include "check.h"
 #include "test_files.h"
 
+/* Damage at probe point `name` at time t (the last field of its probes.csv row), NAN if none. */
 static double probe(const char *csv, double t, const char *name) {
-  char pat[128];
-  const char *q = csv;
-  double v = NAN;
-  snprintf(pat, sizeof pat, ",%s,", name);
-  while ((q = strstr(q, pat)) != NULL) {
-    const char *ls = q;
-    while (ls > csv && ls[-1] != '\n') --ls;
-    if (fabs(atof(ls) - t) < 1e-6) {
-      /* time,probe,x,y,p,suction,S_r,u_x,u_y,damage: the 10th field */
-      const char *f = ls;
-      for (int k = 0; k < 9 && f; ++k) f = strchr(f, ','), f = f ? f + 1 : NULL;
-      if (f) v = atof(f);
-    }
-    q += strlen(pat);
-  }
-  return v;
+  double z = NAN;
+  probe_samples(csv, t, name, 0, NULL, &z, 1);
+  return z;
 }
 
 int main(int argc, char **argv) {

@@ -34,21 +34,12 @@
 #define DT 10.0    /* snapshot spacing, s */
 #define NSNAP 51   /* snapshots: T0 … T0 + (NSNAP − 1) DT = 3000 s */
 
-/* Mean damage of probe line `name` at time t (probes.csv: time,probe,x,y,z,p,suction,S_r,
- * u_x,u_y,u_z,damage), or NAN when the line has no sample then. */
+/* Mean damage of probe line `name` at time t (the last field of its probes.csv rows), or NAN
+ * when the line has no sample then. */
 static double line_mean(const char *csv, double t, const char *name) {
-  char pat[128];
-  snprintf(pat, sizeof pat, ",%s,", name);
-  double sum = 0;
-  int cnt = 0;
-  for (const char *q = csv; (q = strstr(q, pat)) != NULL; q += strlen(pat)) {
-    const char *ls = q;
-    while (ls > csv && ls[-1] != '\n') --ls;
-    if (fabs(atof(ls) - t) > 1e-6) continue;
-    const char *f = ls;
-    for (int k = 0; k < 11 && f; ++k) f = strchr(f, ','), f = f ? f + 1 : NULL;
-    if (f) sum += atof(f), ++cnt;
-  }
+  double z[1024], sum = 0;
+  const int cnt = probe_samples(csv, t, name, 0, NULL, z, 1024);
+  for (int k = 0; k < cnt; ++k) sum += z[k];
   return cnt ? sum / cnt : NAN;
 }
 

@@ -32,4 +32,30 @@ static inline double json_num(const char *json, const char *key) {
   return at ? atof(at + strlen(pat)) : NAN;
 }
 
+/**
+ * The rows of probe `name` at time t in probes.csv text (time,probe,x,y[,z],...,damage): field
+ * `col` of each (0 the time, 2 x, 3 y, ...) into v[] and the last field, the damage, into
+ * zeta[] (either may be NULL), at most max rows; returns how many were found.
+ */
+static inline int probe_samples(const char *csv, double t, const char *name, int col, double *v,
+                                double *zeta, int max) {
+  char pat[128];
+  snprintf(pat, sizeof pat, ",%s,", name);
+  int cnt = 0;
+  for (const char *q = csv; csv && cnt < max && (q = strstr(q, pat)) != NULL; q += strlen(pat)) {
+    const char *ls = q, *le = strchr(q, '\n');
+    while (ls > csv && ls[-1] != '\n') --ls;
+    if (fabs(atof(ls) - t) > 1e-6) continue;
+    if (!le) le = q + strlen(q);
+    const char *f = ls, *last = ls;
+    for (int k = 0; k < col && f; ++k) f = strchr(f, ','), f = f ? f + 1 : NULL;
+    for (const char *c = ls; c < le; ++c)
+      if (*c == ',') last = c + 1;
+    if (v) v[cnt] = f ? atof(f) : NAN;
+    if (zeta) zeta[cnt] = atof(last);
+    ++cnt;
+  }
+  return cnt;
+}
+
 #endif
