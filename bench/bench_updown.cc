@@ -142,7 +142,8 @@ void BM_updown_vs_refactor(benchmark::State &state) {
     std::vector<pp_idx> line;
     const double xc = (side / 2 + 0.5) * h, yc = (side / 2 + 0.5) * h;
     for (pp_idx i = 0; i < L.p->n; ++i)
-      if (std::fabs(L.p->x[0][i] - xc) < 1e-9 && std::fabs(L.p->x[1][i] - yc) < (pairs / 2 + 0.6) * h &&
+      if (std::fabs(L.p->x[0][i] - xc) < 1e-9 &&
+          std::fabs(L.p->x[1][i] - yc) < (pairs / 2 + 0.6) * h &&
           static_cast<int>(line.size()) < pairs)
         line.push_back(i);
     std::vector<double> u(static_cast<size_t>(L.p->n) * 2, 0.0), blk, lam;
@@ -150,7 +151,8 @@ void BM_updown_vs_refactor(benchmark::State &state) {
     int64_t maxrow = 0;
     for (pp_idx i = 0; i < L.p->n; ++i) maxrow = std::max(maxrow, L.pat.ptr[i + 1] - L.pat.ptr[i]);
     blk.resize(static_cast<size_t>(maxrow) * 4);
-    std::vector<std::vector<double>> cols_up, cols_dn;  // dense over the factor's rows (sparse below)
+    // each update column: its values and its rows in the factor's order
+    std::vector<std::vector<double>> cols_up, cols_dn;
     std::vector<std::vector<int>> rows_up, rows_dn;
     int64_t broken = 0;
     for (pp_idx j : line) {
@@ -201,7 +203,8 @@ void BM_updown_vs_refactor(benchmark::State &state) {
       for (int k = 0; k < nt; ++k) {
         if (std::fabs(w[k]) <= 1e-12 * wmax) continue;
         std::vector<double> v(static_cast<size_t>(nt));
-        for (int r = 0; r < nt; ++r) v[r] = std::sqrt(std::fabs(w[k])) * D[static_cast<size_t>(k) * nt + r];
+        const double sw = std::sqrt(std::fabs(w[k]));
+        for (int r = 0; r < nt; ++r) v[r] = sw * D[static_cast<size_t>(k) * nt + r];
         std::vector<int> rr(tdof.size());
         for (int r = 0; r < nt; ++r) rr[r] = inv[tdof[r]];
         (w[k] > 0 ? cols_up : cols_dn).push_back(v);

@@ -225,8 +225,9 @@ static int read_cracks(pp_scene_ctx *c, const pp_sect *geo) {
 
 /* ---------------------------------------------------------------- discretization, material */
 
-/** discretization: spacing (required), horizon ratio, partial-volume rule, jitter and seed.  disc.src cites
- * the spacing, which is what later layers complain about (too coarse for the body, ...). */
+/** discretization: spacing (required), horizon ratio, partial-volume rule, jitter and seed.
+ * disc.src cites the spacing, which is what later layers complain about (too coarse for the
+ * body, ...). */
 static int read_disc(pp_scene_ctx *c, const pp_sect *root) {
   pp_scene *s = c->s;
   pp_sect ds;

@@ -3,8 +3,8 @@
  * completion: the crack grows from the pre-crack's tips between the paper's snapshots.
  *
  * inputs/oblique_crack_2d.yaml at Δ = 2 mm (5,041 points; its fracture energy gives
- * s_cr = 6.0e-4 there, its 0.1 mm jitter is 0.05Δ) with 5 s steps to the scene's end, 3000 s, outputs at the paper's
- * first two snapshots (u = 0.021 and 0.025 mm: 2100 s, 2500 s) and at the end.  The scene's
+ * s_cr = 6.0e-4 there, its 0.1 mm jitter is 0.05Δ) with 5 s steps to the scene's end,
+ * 3000 s, outputs at the paper's first two snapshots (u = 0.021 and 0.025 mm: 2100 s, 2500 s) and at the end.  The scene's
  * probes sit 3.6 mm beyond each tip on the pre-crack's line (tip_left, tip_right), 44 mm
  * above and below the centre (above, below) and just outside the lower grip's unbreakable
  * zone (grip_low).  Asserted (damage is the fraction of a point's bond volume lost):

@@ -66,8 +66,9 @@ typedef struct {
  * and flags, and select the boundary regions (an empty region is an input error citing the
  * scene).  With discretization.jitter j > 0 each point is then moved from its site by an
  * independent uniform shift in [−j, j] per axis, drawn from a hash of (seed, the site's
- * lattice index, axis): the same cloud at any thread count.  Boxes, regions
- * and volumes (Δ^d) are those of the sites.  Call pp_cells_renumber() afterwards to put them in cell order.
+ * lattice index, axis): the same cloud at any thread count.  Boxes, regions and volumes
+ * (Δ^d) are those of the sites.  Call pp_cells_renumber() afterwards to put them in cell
+ * order.
  * @param[in]  scene  validated scene
  * @param[out] out    the cloud (pp_points_destroy)
  * @return 0, PP_ERR_INPUT (region selects no point, too many points), PP_ERR_NOMEM
