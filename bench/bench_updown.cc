@@ -18,6 +18,7 @@
 //   rank           columns of the update (2 per pair were measured)
 //   solve_simplicial_s / solve_supernodal_s   one solve with each factor
 //   rel_diff       ‖x_update − x_refactorised‖ / ‖x_refactorised‖ for one right-hand side
+//   fill_added     nonzeros the updates added to the simplicial factor
 // The part left out of the timing is the ΔK and its eigenvectors (dense, ≤ 62 unknowns a
 // pair here); an implementation would write ΔK's two vectors down directly.
 #include <benchmark/benchmark.h>
@@ -218,6 +219,12 @@ void BM_updown_vs_refactor(benchmark::State &state) {
     double t0 = wall();
     cholmod_change_factor(CHOLMOD_REAL, 0, 0, 0, 1, G, &cm);
     const double t_convert = wall() - t0;
+    auto lnz = [&](const cholmod_factor *f) {
+      double z = 0;
+      for (size_t j = 0; j < f->n; ++j) z += static_cast<const int *>(f->nz)[j];
+      return z;
+    };
+    const double nz_before = lnz(G);
     double t_updown = 0;
     for (int up = 1; up >= 0; --up) {
       auto &C = up ? cols_up : cols_dn;
@@ -245,6 +252,7 @@ void BM_updown_vs_refactor(benchmark::State &state) {
       }
     }
     state.SetIterationTime(t_convert + t_updown);
+    const double nz_after = lnz(G);
 
     // the comparison: refactorise the broken matrix; solve once with each factor
     cholmod_sparse *A1 = assemble(L, &cm);
@@ -275,6 +283,7 @@ void BM_updown_vs_refactor(benchmark::State &state) {
     state.counters["solve_supernodal_s"] = t_sh;
     state.counters["rel_diff"] = std::sqrt(num / den);
     state.counters["nnz_factor"] = static_cast<double>(F->xsize);
+    state.counters["fill_added"] = nz_after - nz_before;
     cholmod_free_dense(&xg, &cm);
     cholmod_free_dense(&xh, &cm);
     cholmod_free_dense(&rhs, &cm);
