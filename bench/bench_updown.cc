@@ -57,6 +57,7 @@ struct lattice {
   pp_csr pat{};
   std::vector<int> dof;  // point-major, −1 for the held bottom rows
   int nd = 0;
+  int64_t maxrow = 0;    // longest pattern row: 2×2 blocks a tangent row can fill
   ~lattice() {
     pp_csr_free(&pat);
     pp_solid_destroy(&s);
@@ -75,6 +76,7 @@ struct lattice {
     for (pp_idx i = 0; i < p->n; ++i)
       if (p->x[1][i] > 3.0 * h)
         for (int a = 0; a < 2; ++a) dof[static_cast<size_t>(i) * 2 + a] = nd++;
+    for (pp_idx i = 0; i < p->n; ++i) maxrow = std::max(maxrow, pat.ptr[i + 1] - pat.ptr[i]);
     return true;
   }
   // Symmetric part of the full tangent rows of `pts` (2×2 blocks), as (row dof, col dof, v).
@@ -94,9 +96,7 @@ struct lattice {
 // The upper triangle of the tangent over the free DOFs, CHOLMOD-owned (stype 1).
 cholmod_sparse *assemble(lattice &L, cholmod_common *cm) {
   std::vector<int> pos(static_cast<size_t>(L.p->n), -1);
-  int64_t maxrow = 0;
-  for (pp_idx i = 0; i < L.p->n; ++i) maxrow = std::max(maxrow, L.pat.ptr[i + 1] - L.pat.ptr[i]);
-  std::vector<double> blk(static_cast<size_t>(maxrow) * 4);
+  std::vector<double> blk(static_cast<size_t>(L.maxrow) * 4);
   cholmod_triplet *T = cholmod_allocate_triplet(L.nd, L.nd, L.pat.ptr[L.p->n] * 4, 1,
                                                 CHOLMOD_REAL, cm);
   auto *ti = static_cast<int *>(T->i), *tj = static_cast<int *>(T->j);
@@ -149,9 +149,7 @@ void BM_updown_vs_refactor(benchmark::State &state) {
         line.push_back(i);
     std::vector<double> u(static_cast<size_t>(L.p->n) * 2, 0.0), blk, lam;
     std::vector<int> pos(static_cast<size_t>(L.p->n), -1);
-    int64_t maxrow = 0;
-    for (pp_idx i = 0; i < L.p->n; ++i) maxrow = std::max(maxrow, L.pat.ptr[i + 1] - L.pat.ptr[i]);
-    blk.resize(static_cast<size_t>(maxrow) * 4);
+    blk.resize(static_cast<size_t>(L.maxrow) * 4);
     // each update column: its values and its rows in the factor's order
     std::vector<std::vector<double>> cols_up, cols_dn;
     std::vector<std::vector<int>> rows_up, rows_dn;
