@@ -33,6 +33,10 @@
                              by ~1e-6 of the motion, soft enough that the penalty forces
                              (k u ~ 1e4 × the load) leave the residual test 1e-8 × the load
                              well above their round-off */
+#define PCG_ETA 1e-3 /* CG on a stale factor cuts the Newton residual by this much: a solve to
+                        1e-11 (as before) cost 1.7 times the time in the bar's first cracking
+                        step (760 CG iterations against 408) for the same bonds broken and the
+                        displacements within 3e-9 */
 #define REFRESH_CONTRACTION 0.1 /* refresh: an iteration that cuts the residual by less than
                                    this factor gets a new tangent */
 
@@ -58,6 +62,9 @@ struct pp_newton {
   double dscale;     /* diagonal given to held rows */
   double pcg_extra;     /* CG cost beyond one direct solve since the last factorisation, in
                            solve-rate flops (see linear_solve) */
+  double target, rnorm; /* the solve's residual goal and the current residual norm, N */
+  double kept_extra;    /* modified-Newton iterations beyond a solve's second on a kept
+                           tangent since the last factorisation, in the same flops */
   double *F, *r, *du;
   pp_newton_stats st;
   uint8_t *dirty;     /* points whose rows must be refilled (partial invalidation) */
@@ -479,6 +486,7 @@ void pp_newton_reset(pp_newton *nw) {
   pp_newton_invalidate(nw);
   nw->have_factor = 0;
   nw->pcg_extra = 0;
+  nw->kept_extra = 0;
 }
 
 int pp_newton_state(pp_newton *nw, pp_state_part *parts) {
@@ -661,6 +669,7 @@ static int factorise(pp_newton *nw) {
   nw->have_factor = 1;
   nw->factor_current = 1;
   nw->pcg_extra = 0;
+  nw->kept_extra = 0;
   nw->st.factorisations++;
   return 0;
 }
@@ -691,8 +700,11 @@ static int linear_solve(pp_newton *nw) {
     int it = 0;
     double rel = 0;
     memset(nw->du, 0, (size_t)nw->ndof * sizeof(double));
-    int rc = pp_chol_pcg(nw->chol, &nw->K, nw->r, nw->du, 1e-3 * nw->opts.rtol, nw->opts.pcg_maxit,
-                         &it, &rel);
+    /* inexact Newton: CG cuts the residual by PCG_ETA (only to a tenth of the solve's goal
+     * when that asks less), not to round-off: the next iteration's exact residual corrects
+     * the rest */
+    const double ctol = fmin(0.1, fmax(PCG_ETA, 0.1 * nw->target / nw->rnorm));
+    int rc = pp_chol_pcg(nw->chol, &nw->K, nw->r, nw->du, ctol, nw->opts.pcg_maxit, &it, &rel);
     nw->st.pcg_iterations += it;
     nw->pcg_extra += fmax(0.0, it * cost_pcg_iteration(&cs) - cost_direct(&cs));
     if (rc == 0) {
@@ -750,7 +762,22 @@ int pp_newton_solve(pp_newton *nw, double *u, double fscale) {
     /* a tangent that depends on u is kept while it still converges fast (modified Newton:
      * the residual is exact, so the answer is the same), refreshed when it does not */
     if (nw->opts.refresh && nrm > REFRESH_CONTRACTION * prev) pp_newton_invalidate(nw);
+    /* ... and when the kept tangent, though it contracts, has cost in iterations beyond a
+     * solve's second what a factorisation costs (rent-or-buy, as for CG below: a tangent that
+     * drifts slowly, as the undrained stiffening does when the step grows, would otherwise
+     * be paid for in every later solve).  The new values go straight to a factorisation */
+    if (nw->opts.refresh && it >= 2 && nw->factor_current) {
+      const pp_chol_stats cs = pp_chol_get_stats(nw->chol);
+      nw->kept_extra += cost_direct(&cs);
+      if (nw->kept_extra >= cost_factorise(&cs)) {
+        pp_newton_invalidate(nw);
+        nw->pcg_extra = cost_factorise(&cs);
+        nw->st.refreshes++;
+      }
+    }
     prev = nrm;
+    nw->target = nw->opts.rtol * ref + nw->opts.atol;
+    nw->rnorm = nrm;
     PP_CALL(linear_solve(nw));
     for (size_t k = 0; k < nd; ++k) {
       int32_t r = nw->dof[k];

@@ -12,6 +12,7 @@ quick_tests = [
   't205-points-jitter',
   't301-csr-predict',
   't302-cholesky',
+  't303-newton-reuse',
   't401-solid-lps',
   't402-solid-elastic',
   't406-solid-biaxial',

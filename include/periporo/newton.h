@@ -18,7 +18,11 @@
  * are built once; the values are refreshed when the caller says the tangent changed
  * (pp_newton_invalidate).  After a change the old factor first serves as a CG
  * preconditioner (`reuse`): when CG converges within `pcg_maxit` iterations no new
- * factorisation is done; otherwise the matrix is factorised again.
+ * factorisation is done; otherwise the matrix is factorised again.  CG solves each Newton
+ * system inexactly (its residual cut by 1e-3), and is kept while its cost beyond a direct
+ * solve stays below a factorisation's (rent-or-buy).  A kept tangent that depends on u
+ * (`refresh`) is renewed when an iteration contracts by less than 10x, or when the
+ * iterations it needs beyond a solve's second have cost a factorisation.
  *
  * Ties (rigid plates).  A tie makes one component of a set of points move as one: the
  * residual gains the forces of the penalty energy (k/2) Σ (u_i,c − u_j,c)² over the pairs of
@@ -81,8 +85,9 @@ typedef struct {
   int reuse;      /**< try CG with the stale factor before refactorising (default 1) */
   int pcg_maxit;  /**< CG iterations before giving up on the stale factor (default 40) */
   int refresh;    /**< the tangent depends on u (and the caller's state): reassemble it when an
-                       iteration cut the residual by less than 10x (a solve starts with the
-                       last tangent: modified Newton) (default 0) */
+                       iteration cut the residual by less than 10x, or when the iterations
+                       beyond a solve's second have cost a factorisation (a solve starts with
+                       the last tangent: modified Newton) (default 0) */
   int hold_mechanisms; /**< hold a point whose pivot is not positive and factorise again (0) */
 } pp_newton_opts;
 
@@ -92,6 +97,8 @@ typedef struct {
   int64_t worst_dof;  /**< DOF of the largest residual entry of the last solve */
   int64_t total_iterations, assemblies, factorisations, pcg_solves, pcg_iterations, direct_solves;
   int64_t mechanisms_held; /**< points held because their pivot was not positive */
+  int64_t refreshes; /**< tangents refreshed because the kept one cost more in iterations than
+                          a factorisation */
   double t_assembly, t_factorise, t_solve, t_residual;
 } pp_newton_stats;
 
