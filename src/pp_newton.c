@@ -520,6 +520,8 @@ int64_t pp_newton_ndof(const pp_newton *nw) { return nw->ndof; }
 const double *pp_newton_last_residual(const pp_newton *nw) { return nw->F; }
 pp_newton_stats pp_newton_get_stats(const pp_newton *nw) { return nw->st; }
 
+void pp_newton_set_tolerance(pp_newton *nw, double rtol) { nw->opts.rtol = rtol; }
+
 pp_chol_stats pp_newton_chol_stats(const pp_newton *nw) {
   pp_chol_stats z;
   memset(&z, 0, sizeof z);

@@ -312,6 +312,7 @@ int pp_scene_read_time_output(pp_scene_ctx *c, const pp_sect *root) {
   PP_CALL(pp_scene_read_enum(&ss, "flow_solver", false, &fsol));
   s->solver.flow_newton = fsol == 0;
   PP_CALL(pp_scene_read_num(&ss, "tolerance", false, &s->solver.tolerance));
+  PP_CALL(pp_scene_read_num(&ss, "cascade_tolerance", false, &s->solver.cascade_tolerance));
   PP_CALL(pp_scene_read_int(&ss, "max_iterations", false, &s->solver.max_iterations));
   PP_CALL(pp_scene_read_int(&ss, "max_resolves", false, &s->solver.max_resolves));
   PP_CALL(pp_scene_read_int(&ss, "max_cuts", false, &s->solver.max_cuts));

@@ -306,9 +306,11 @@ char *pp_scene_to_json(const pp_scene *s) {
   put_num(&b, "pressure_change", s->time.pressure_change);
   put(&b, ",\"bonds_per_step\":%d,", s->time.bonds_per_step);
   put_num(&b, "approach", s->time.approach);
-  put(&b, "},\"solver\":{\"coupling\":\"%s\",\"flow_solver\":\"%s\",\"tolerance\":%.17g,\"max_iterations\":%d,"
+  put(&b, "},\"solver\":{\"coupling\":\"%s\",\"flow_solver\":\"%s\",\"tolerance\":%.17g,"
+          "\"cascade_tolerance\":%.17g,\"max_iterations\":%d,"
           "\"max_resolves\":%d,\"max_cuts\":%d,\"reuse_factor\":%s,\"pcg_max_iterations\":%d}",
-      coupling[s->solver.coupling], s->solver.flow_newton ? "newton" : "picard", s->solver.tolerance, s->solver.max_iterations,
+      coupling[s->solver.coupling], s->solver.flow_newton ? "newton" : "picard", s->solver.tolerance,
+      s->solver.cascade_tolerance, s->solver.max_iterations,
       s->solver.max_resolves, s->solver.max_cuts, s->solver.reuse_factor ? "true" : "false",
       s->solver.pcg_max_iterations);
   /* output: times resolved (default [time.end]), directory resolved (default results/<name>) */

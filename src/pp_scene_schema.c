@@ -239,6 +239,10 @@ static const pp_key_def keys[] = {
     {.path = "solver.tolerance", .kind = PP_K_NUM, D_NONE, OPEN01, DEF(1e-8), .def = "1e-8",
      .meaning = "Newton: residual norm relative to the first residual of the step (below the "
                 "force of a 1e-9 strain on one point's bonds it is converged anyway)"},
+    {.path = "solver.cascade_tolerance", .kind = PP_K_NUM, D_NONE, OPEN01, DEF(1e-4),
+     .def = "1e-4",
+     .meaning = "Newton tolerance of the re-solves while bonds keep breaking (they decide which "
+                "bonds break next; the last is finished to solver.tolerance and checked again)"},
     {.path = "solver.max_iterations", .kind = PP_K_INT, .lo_kind = '[', .lo = 1, DEF(20),
      .def = "20", .meaning = "Newton iterations before the step is cut"},
     {.path = "solver.max_resolves", .kind = PP_K_INT, .lo_kind = '[', .lo = 1, DEF(50),

@@ -720,13 +720,24 @@ static int try_step(run *r, double t, double fscale, int follow_cascade, int *it
   r->passes = 0;
   for (int pass = 0;; ++pass) {
     /* ---- stage 1: mechanics (with the pressure predictor when flow is on), breakage */
-    for (; r->solid;) {
+    /* while bonds keep breaking, the equilibria in between are solved to the cascade
+     * tolerance only: they decide which bonds break next, not the step's answer.  The first
+     * that breaks none is finished to the scene's tolerance, and the bonds checked again */
+    const double rtol = r->s->solver.tolerance;
+    const double loose_tol = fmax(rtol, r->s->solver.cascade_tolerance);
+    for (int loose = 0; r->solid;) {
+      pp_newton_set_tolerance(r->nw, loose ? loose_tol : rtol);
       int rc = pp_newton_solve(r->nw, r->u, fscale);
       *its += pp_newton_get_stats(r->nw).iterations;
       if (rc < 0) return rc;
       int64_t nb = break_bonds(r);
       PP_CHECK(nb >= 0, PP_ERR_NOMEM, "out of memory recording broken bonds");
+      if (nb == 0 && loose) {
+        loose = 0;
+        continue;
+      }
       if (nb == 0) break;
+      loose = 1;
       *broken += nb;
       r->res->held_points += update_support(r, NULL);
       if (++*resolves > (follow_cascade ? CASCADE_CAP : r->s->solver.max_resolves)) {

@@ -10,7 +10,7 @@
 #include <string.h>
 
 /** The whole file, NUL-terminated (free it), or NULL; its length in *len when len is given. */
-static char *slurp(const char *path, size_t *len) {
+static inline char *slurp(const char *path, size_t *len) {
   FILE *f = fopen(path, "rb");
   if (!f) return NULL;
   fseek(f, 0, SEEK_END);
@@ -56,6 +56,28 @@ static inline int probe_samples(const char *csv, double t, const char *name, int
     ++cnt;
   }
   return cnt;
+}
+
+/** Column `name` of a CSV file with a header row (history.csv) into v[], at most max rows;
+ *  returns how many rows were read, or −1 when the file or the column is missing. */
+static inline int csv_column(const char *path, const char *name, double *v, int max) {
+  FILE *f = fopen(path, "r");
+  if (!f) return -1;
+  static char line[1 << 14];
+  int col = -1, n = 0;
+  if (fgets(line, sizeof line, f)) {
+    int c = 0;
+    for (char *tok = strtok(line, ",\n"); tok; tok = strtok(NULL, ",\n"), ++c)
+      if (!strcmp(tok, name)) col = c;
+  }
+  while (col >= 0 && n < max && fgets(line, sizeof line, f)) {
+    int c = 0;
+    for (char *tok = strtok(line, ",\n"); tok; tok = strtok(NULL, ",\n"), ++c)
+      if (c == col) v[n] = atof(tok);
+    ++n;
+  }
+  fclose(f);
+  return col >= 0 ? n : -1;
 }
 
 #endif

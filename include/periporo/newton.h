@@ -135,6 +135,9 @@ int pp_newton_is_held(const pp_newton *nw, pp_idx i);
  */
 int pp_newton_solve(pp_newton *nw, double *u, double fscale);
 
+/** Change the relative residual tolerance of the next solves. */
+void pp_newton_set_tolerance(pp_newton *nw, double rtol);
+
 /** F at the last residual evaluation (n × dim), valid after a solve. */
 const double *pp_newton_last_residual(const pp_newton *nw);
 

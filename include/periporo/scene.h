@@ -187,6 +187,7 @@ typedef struct pp_scene {
     pp_coupling coupling;   /**< default fixed_stress */
     bool flow_newton;       /**< flow stage by Newton–Krylov (default) instead of modified Picard */
     double tolerance;       /**< Newton relative residual tolerance, default 1e-8 */
+    double cascade_tolerance; /**< the same for re-solves between breakages, default 1e-4 */
     int max_iterations;     /**< Newton iterations per solve, default 20 */
     int max_resolves;       /**< re-solves after breakage per step, default 50 */
     int max_cuts;           /**< step halvings, default 10 */
