@@ -219,7 +219,9 @@ static const pp_key_def keys[] = {
     {.path = "time.max_step", .kind = PP_K_NUM, D_TIME, GE0, DEF(0), .def = "time.step",
      .meaning = "longest step the adaptive step may take"},
     {.path = "time.min_step", .kind = PP_K_NUM, D_TIME, GE0, DEF(0), .def = "time.step / 1000",
-     .meaning = "shortest step the adaptive step aims at (failed steps may still be halved below)"},
+     .meaning = "shortest step the adaptive step aims at (failed steps may still be halved "
+                "below; a breakage cascade that halving would take below it is followed to "
+                "its end)"},
     {.path = "time.pressure_change", .kind = PP_K_NUM, D_NONE, GE0, DEF(0), .def = "0 (off)",
      .example = "0.05",
      .meaning = "adapt: largest pore-pressure change per step, relative to max(|p|, 1 kPa)"},

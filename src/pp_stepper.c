@@ -1178,8 +1178,11 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
     int its = 0, resolves = 0;
     int64_t broken = 0;
     /* a cascade that survives two halvings is a snap-back: follow it rather than keep
-     * halving (each try re-solves max_resolves times before it is cut) */
-    int follow = cuts >= s->solver.max_cuts || cascade_cuts >= 2;
+     * halving (each try re-solves max_resolves times before it is cut).  So is one in a step
+     * that halving would take below min_step, the time resolution the scene asks for (the
+     * bar at 2 mm: halvings to 0.42 s delayed a snap-back of 20,000 bonds by 7 s, after
+     * failed tries that cost a quarter of an hour) */
+    int follow = cuts >= s->solver.max_cuts || cascade_cuts >= 2 || 0.5 * h < s->time.min_step;
     r->cascade = 0;
     rc = try_step(r, target, fscale, follow, &its, &resolves, &broken);
     res->newton_iterations += its;

@@ -1,6 +1,7 @@
 /*
- * t410-cascade-tolerance — re-solves between breakages at a loose tolerance break the same
- * bonds as re-solves to the full one (argv[1] is the executable).
+ * t410-cascades — how a breakage cascade is solved (argv[1] is the executable): re-solves
+ * between breakages at a loose tolerance break the same bonds as re-solves to the full one,
+ * and a cascade is followed, not halved, where halving would go below time.min_step.
  *
  * The scene: the dry wing crack at 2 mm with the recommended adaptive steps (first step
  * 5 s, max_step 200 s, approach 0.5, bonds_per_step 400) to 3000 s: its crack grows through
@@ -18,8 +19,16 @@
  *    difference (measured: 0.12 % at most);
  *  - the reaction curve within 1e-4 of its peak (measured 1.7e-6: the 1e-8 residual test
  *    and the step sizes above);
- *  - fewer Newton iterations in all with the default (measured 204 against 274): the point
+ *  - fewer Newton iterations in all with the default (measured 199 against 286): the point
  *    of the key.  A count, not a timing.
+ *
+ * Second, a cascade in a step that halving would take below time.min_step is followed to
+ * its end at once.  The same scene at fixed 5 s steps: with the default min_step (5 ms) the
+ * snap-back's step is halved twice (two failed tries of 50 re-solves) before the cascade is
+ * followed; with min_step = 5 s it is followed in its own step.  Both must snap back once,
+ * in a step ending at the same time (measured: 2450 s in both), and break the same bonds in
+ * all (2,284 in 128 re-solves in both; compared to 1 %: the halved path breaks them in
+ * other steps); the second without a cut.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -36,12 +45,13 @@
 static const char *exe;
 static char root[] = "/tmp/periporo-t410-XXXXXX";
 
+#define ADAPTIVE "--set time.max_step=200s --set time.approach=0.5 --set time.bonds_per_step=400 "
+
 static int run(const char *out, const char *extra) {
   char cmd[4096];
   snprintf(cmd, sizeof cmd,
            "%s run ../inputs/oblique_crack_2d.yaml -o %s/%s --quiet --set output.pictures=false "
-           "--set discretization.spacing=2mm --set physics.flow=false --set time.step=5s "
-           "--set time.max_step=200s --set time.approach=0.5 --set time.bonds_per_step=400 %s "
+           "--set discretization.spacing=2mm --set physics.flow=false --set time.step=5s %s "
            "> /dev/null 2> %s/%s.err",
            exe, root, out, extra, root, out);
   int st = system(cmd);
@@ -50,18 +60,57 @@ static int run(const char *out, const char *extra) {
 
 typedef struct {
   int n;
-  double dt[MAXR], newton[MAXR], resolves[MAXR], broken[MAXR], reaction[MAXR];
+  double t[MAXR], dt[MAXR], newton[MAXR], resolves[MAXR], broken[MAXR], reaction[MAXR];
 } hist;
 
 static int load(const char *out, hist *h) {
   char path[700];
   snprintf(path, sizeof path, "%s/%s/history.csv", root, out);
   h->n = csv_column(path, "dt", h->dt, MAXR);
+  const int n0 = csv_column(path, "time", h->t, MAXR);
   const int n1 = csv_column(path, "newton_mech", h->newton, MAXR);
   const int n2 = csv_column(path, "resolves", h->resolves, MAXR);
   const int n3 = csv_column(path, "bonds_broken", h->broken, MAXR);
   const int n4 = csv_column(path, "reaction_y", h->reaction, MAXR);
-  return h->n > 0 && n1 == h->n && n2 == h->n && n3 == h->n && n4 == h->n;
+  return h->n > 0 && n0 == h->n && n1 == h->n && n2 == h->n && n3 == h->n && n4 == h->n;
+}
+
+/* the step of a history with the most re-solves (the snap-back's), its end time in *t */
+static double most_resolves(const hist *h, double *t) {
+  int at = 0;
+  for (int k = 1; k < h->n; ++k)
+    if (h->resolves[k] > h->resolves[at]) at = k;
+  *t = h->t[at];
+  return h->resolves[at];
+}
+
+static double summary(const char *out, const char *key) {
+  char path[700];
+  snprintf(path, sizeof path, "%s/%s/summary.json", root, out);
+  char *js = slurp(path, NULL);
+  const double v = json_num(js, key);
+  free(js);
+  return v;
+}
+
+static void follow_below_min_step(void) {
+  static hist a, b;
+  CHECK_EQ(run("halved", ""), 0);
+  CHECK_EQ(run("followed", "--set time.min_step=5s"), 0);
+  CHECK(load("halved", &a) && load("followed", &b), "history.csv missing or short");
+  CHECK(summary("halved", "step_cuts") >= 1, "the halved run made %g cuts",
+        summary("halved", "step_cuts"));
+  CHECK_EQ(summary("followed", "step_cuts"), 0);
+  CHECK_EQ(summary("halved", "snapbacks"), 1);
+  CHECK_EQ(summary("followed", "snapbacks"), 1);
+  double ta = 0, tb = 0;
+  const double ra = most_resolves(&a, &ta), rb = most_resolves(&b, &tb);
+  CHECK(fabs(ta - tb) < 1e-6 && ra > 50 && rb > 50, "snap-backs at %g s (%g re-solves) and %g s (%g)",
+        ta, ra, tb, rb);
+  const double ba = summary("halved", "bonds_broken"), bb = summary("followed", "bonds_broken");
+  CHECK(fabs(ba - bb) <= 0.01 * ba, "bonds broken %g against %g", ba, bb);
+  printf("snap-back at %g s in both (%g and %g re-solves), %g and %g bonds; %g cuts against "
+         "none\n", ta, ra, rb, ba, bb, summary("halved", "step_cuts"));
 }
 
 int main(int argc, char **argv) {
@@ -72,8 +121,8 @@ int main(int argc, char **argv) {
   exe = argv[1];
   if (!mkdtemp(root)) return 2;
   static hist a, b;
-  CHECK_EQ(run("loose", ""), 0);
-  CHECK_EQ(run("tight", "--set solver.cascade_tolerance=1e-8"), 0);
+  CHECK_EQ(run("loose", ADAPTIVE), 0);
+  CHECK_EQ(run("tight", ADAPTIVE "--set solver.cascade_tolerance=1e-8"), 0);
   CHECK(load("loose", &a) && load("tight", &b), "history.csv missing or short");
   CHECK_EQ(a.n, b.n);
   int same = a.n == b.n, worst_dt = 0;
@@ -99,10 +148,11 @@ int main(int argc, char **argv) {
   printf("%d steps, %g bonds in %g re-solves in both; Newton iterations %g against %g; dt "
          "within %.2g, reaction within %.2g of its peak\n",
          a.n, bonds, resolves, ia, ib, dtrel, rdiff / fmax(rmax, 1e-300));
+  follow_below_min_step();
   if (check_failures_ == 0) {
     char cmd[256];
     snprintf(cmd, sizeof cmd, "rm -rf %s", root);
     if (system(cmd) != 0) fprintf(stderr, "could not remove %s\n", root);
   }
-  return check_status("t410-cascade-tolerance");
+  return check_status("t410-cascades");
 }
