@@ -48,6 +48,8 @@ struct pp_flowstep {
   uint8_t *hdof;    /* held flag per DOF */
   pp_chol *chol;
   int have_factor;
+  double krylov_extra; /* the Krylov iterations' cost since the last factorisation, in solve-rate
+                          flops (rent-or-buy: see cost_factorise) */
   /* Newton–Krylov (solver.flow: newton): GMRES on the full Jacobian, applied by differences
    * of the residual, right-preconditioned by the Picard matrix's factor; scratch made once */
   int newton;
@@ -418,6 +420,25 @@ static void matrix(pp_flowstep *f) {
       if (k != f->diag_at[r] && (f->hdof[r] || f->hdof[f->J.col[k]])) f->J.val[k] = 0.0;
 }
 
+/* Rent-or-buy for the preconditioner (as the mechanics' stale-factor CG, newton.c): GMRES
+ * keeps the held Picard factor while its iterations since the factorisation cost less than
+ * one, counted in flops at the rate of a triangular solve (a factorisation runs about
+ * FACTOR_RATE times faster per flop).  The held factor goes stale as the step changes (the
+ * matrix is storage + Δt × conductance): in the wing crack's adaptive steps GMRES took up to
+ * 30 iterations a solve on it, 4 on a fresh one.  The cost model matches the machine: a
+ * factorisation costs 14 (wing, 2D) and 16 (bar, 3D) Krylov iterations by it, 12 and about
+ * 13 measured.  Counted, not timed: the same in every run. */
+#define FACTOR_RATE 4.0
+static double cost_factorise(const pp_flowstep *f) {
+  return pp_chol_get_stats(f->chol).flops_factor / FACTOR_RATE;
+}
+static double cost_krylov(const pp_flowstep *f) {
+  /* one preconditioner solve, one residual (a pass over the bonds, a retention curve per
+   * point), the basis vectors */
+  const pp_chol_stats cs = pp_chol_get_stats(f->chol);
+  return 4.0 * (double)cs.nnz_factor + 10.0 * (double)f->A.nnz + 100.0 * (double)f->n;
+}
+
 int pp_flowstep_solve(pp_flowstep *f, const double *theta, const double *u, const uint8_t *state,
                       const double *zeta) {
   const double t0 = pp_wtime();
@@ -463,13 +484,15 @@ int pp_flowstep_solve(pp_flowstep *f, const double *theta, const double *u, cons
        * (stale) first, as Picard's CG does; refactorised when GMRES does not converge */
       f->cur_u = u, f->cur_state = state, f->cur_zeta = zeta;
       for (int attempt = 0; attempt < 2 && rc != 0; ++attempt) {
-        if (!f->have_factor || attempt == 1) {
+        if (!f->have_factor || attempt == 1 || f->krylov_extra >= cost_factorise(f)) {
+          f->krylov_extra = 0;
           PP_CALL(pp_chol_factorise(f->chol, &f->J));
           f->have_factor = 1;
           f->st.factorisations++;
         }
         rc = gmres_step(f, &iters);
         f->st.krylov_iterations += iters;
+        f->krylov_extra += iters * cost_krylov(f);
         if (rc != 0) pp_error_clear(); /* then the Picard update below */
       }
     }
@@ -564,7 +587,10 @@ const double *pp_flowstep_pressure(const pp_flowstep *f) { return f->pr; }
 const double *pp_flowstep_saturation(const pp_flowstep *f) { return f->Sr; }
 pp_flowstep_stats pp_flowstep_get_stats(const pp_flowstep *f) { return f->st; }
 
-void pp_flowstep_reset(pp_flowstep *f) { f->have_factor = 0; }
+void pp_flowstep_reset(pp_flowstep *f) {
+  f->have_factor = 0;
+  f->krylov_extra = 0;
+}
 
 int pp_flowstep_state(pp_flowstep *f, pp_state_part *parts) {
   const size_t nb = (size_t)f->n * sizeof(double);

@@ -21,6 +21,7 @@ quick_tests = [
   't501-fluid-retention',
   't502-fluid-flow',
   't510-evaporation-undo',
+  't512-flow-preconditioner',
   't601-picture',
 ]
 
