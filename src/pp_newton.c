@@ -679,10 +679,10 @@ static int factorise(pp_newton *nw) {
 /* The rent-or-buy costs, in flops at the rate of a triangular solve.  Costs are counted,
  * not timed, so the choice (and with it every result) is the same in every run of a scene,
  * at any thread count, and after a restart.  A supernodal factorisation runs its flops at
- * about FACTOR_RATE times that rate (BLAS-3 against memory-bound solves: measured 25 against
- * 6.9 GFlop/s on the 15k-DOF oblique-crack matrix, `periporo-bench --benchmark_filter=cholmod`). */
-#define FACTOR_RATE 4.0
-static double cost_factorise(const pp_chol_stats *cs) { return cs->flops_factor / FACTOR_RATE; }
+ * about PP_CHOL_FACTOR_RATE times that rate (cholesky.h). */
+static double cost_factorise(const pp_chol_stats *cs) {
+  return cs->flops_factor / PP_CHOL_FACTOR_RATE;
+}
 static double cost_direct(const pp_chol_stats *cs) { return 4.0 * (double)cs->nnz_factor; }
 static double cost_pcg_iteration(const pp_chol_stats *cs) {
   /* one preconditioner solve, one product with the upper triangle (both halves), vectors */

@@ -1182,7 +1182,8 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
      * that halving would take below min_step, the time resolution the scene asks for (the
      * bar at 2 mm: halvings to 0.42 s delayed a snap-back of 20,000 bonds by 7 s, after
      * failed tries that cost a quarter of an hour) */
-    int follow = cuts >= s->solver.max_cuts || cascade_cuts >= 2 || 0.5 * h < s->time.min_step;
+    int follow =
+        cuts >= s->solver.max_cuts || cascade_cuts >= 2 || 0.5 * h < s->time.min_step;
     r->cascade = 0;
     rc = try_step(r, target, fscale, follow, &its, &resolves, &broken);
     res->newton_iterations += its;

@@ -105,8 +105,8 @@ static void follow_below_min_step(void) {
   CHECK_EQ(summary("followed", "snapbacks"), 1);
   double ta = 0, tb = 0;
   const double ra = most_resolves(&a, &ta), rb = most_resolves(&b, &tb);
-  CHECK(fabs(ta - tb) < 1e-6 && ra > 50 && rb > 50, "snap-backs at %g s (%g re-solves) and %g s (%g)",
-        ta, ra, tb, rb);
+  CHECK(fabs(ta - tb) < 1e-6 && ra > 50 && rb > 50,
+        "snap-backs at %g s (%g re-solves) and %g s (%g)", ta, ra, tb, rb);
   const double ba = summary("halved", "bonds_broken"), bb = summary("followed", "bonds_broken");
   CHECK(fabs(ba - bb) <= 0.01 * ba, "bonds broken %g against %g", ba, bb);
   printf("snap-back at %g s in both (%g and %g re-solves), %g and %g bonds; %g cuts against "

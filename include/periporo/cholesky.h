@@ -33,6 +33,12 @@ extern "C" {
 
 typedef struct pp_chol pp_chol; /**< opaque */
 
+/** Flops of a supernodal factorisation run about this many times faster than a triangular
+ *  solve's (BLAS-3 against memory-bound solves: 25 against 6.9 GFlop/s on the 15k-DOF
+ *  oblique-crack matrix, `periporo-bench --benchmark_filter=cholmod`).  The rent-or-buy
+ *  rules of the mechanics and the flow stage price a factorisation with it. */
+#define PP_CHOL_FACTOR_RATE 4.0
+
 /** What a factorisation has cost so far (times are cumulative wall seconds). */
 typedef struct {
   int64_t n;            /**< matrix order */
