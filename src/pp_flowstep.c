@@ -425,9 +425,9 @@ static void matrix(pp_flowstep *f) {
  * one, counted in flops at the rate of a triangular solve (a factorisation runs about
  * PP_CHOL_FACTOR_RATE times faster per flop).  The held factor goes stale as the step
  * changes (the matrix is storage + Δt × conductance): in the wing crack's adaptive steps
- * GMRES took up to 30 iterations a solve on it, 4 on a fresh one.  The cost model matches the machine: a
- * factorisation costs 14 (wing, 2D) and 16 (bar, 3D) Krylov iterations by it, 12 and about
- * 13 measured.  Counted, not timed: the same in every run. */
+ * GMRES took up to 30 iterations a solve on it, 4 on a fresh one.  The cost model matches
+ * the machine: a factorisation costs 14 (wing, 2D) and 16 (bar, 3D) Krylov iterations by
+ * it, 12 and about 13 measured.  Counted, not timed: the same in every run. */
 static double cost_factorise(const pp_flowstep *f) {
   return pp_chol_get_stats(f->chol).flops_factor / PP_CHOL_FACTOR_RATE;
 }
