@@ -62,7 +62,6 @@ struct pp_newton {
   double dscale;     /* diagonal given to held rows */
   double pcg_extra;     /* CG cost beyond one direct solve since the last factorisation, in
                            solve-rate flops (see linear_solve) */
-  double target, rnorm; /* the solve's residual goal and the current residual norm, N */
   double kept_extra;    /* modified-Newton iterations beyond a solve's second on a kept
                            tangent since the last factorisation, in the same flops */
   double *F, *r, *du;
@@ -689,11 +688,12 @@ static double cost_pcg_iteration(const pp_chol_stats *cs) {
   return cost_direct(cs) + 4.0 * (double)cs->nnz_matrix + 12.0 * (double)cs->n;
 }
 
-/* du = K⁻¹ r: direct with a current factor, else CG on a stale one, else refactorise.
+/* du = K⁻¹ r: direct with a current factor, else CG on a stale one (to cg_rtol of r), else
+ * refactorise.
  * CG on the stale factor is kept while what it costs beyond one direct solve, summed since
  * the last factorisation, stays below what that factorisation cost (the rent-or-buy rule:
  * never more than twice the better of the two choices made in hindsight). */
-static int linear_solve(pp_newton *nw) {
+static int linear_solve(pp_newton *nw, double cg_rtol) {
   if (!nw->tangent_valid) PP_CALL(assemble(nw));
   double t0 = pp_wtime();
   const pp_chol_stats cs = pp_chol_get_stats(nw->chol);
@@ -702,11 +702,7 @@ static int linear_solve(pp_newton *nw) {
     int it = 0;
     double rel = 0;
     memset(nw->du, 0, (size_t)nw->ndof * sizeof(double));
-    /* inexact Newton: CG cuts the residual by PCG_ETA (only to a tenth of the solve's goal
-     * when that asks less), not to round-off: the next iteration's exact residual corrects
-     * the rest */
-    const double ctol = fmin(0.1, fmax(PCG_ETA, 0.1 * nw->target / nw->rnorm));
-    int rc = pp_chol_pcg(nw->chol, &nw->K, nw->r, nw->du, ctol, nw->opts.pcg_maxit, &it, &rel);
+    int rc = pp_chol_pcg(nw->chol, &nw->K, nw->r, nw->du, cg_rtol, nw->opts.pcg_maxit, &it, &rel);
     nw->st.pcg_iterations += it;
     nw->pcg_extra += fmax(0.0, it * cost_pcg_iteration(&cs) - cost_direct(&cs));
     if (rc == 0) {
@@ -778,9 +774,11 @@ int pp_newton_solve(pp_newton *nw, double *u, double fscale) {
       }
     }
     prev = nrm;
-    nw->target = nw->opts.rtol * ref + nw->opts.atol;
-    nw->rnorm = nrm;
-    PP_CALL(linear_solve(nw));
+    /* inexact Newton: CG (if used) cuts the residual by PCG_ETA (only to a tenth of the
+     * solve's goal when that asks less), not to round-off: the next iteration's exact
+     * residual corrects the rest */
+    const double goal = nw->opts.rtol * ref + nw->opts.atol;
+    PP_CALL(linear_solve(nw, fmin(0.1, fmax(PCG_ETA, 0.1 * goal / nrm))));
     for (size_t k = 0; k < nd; ++k) {
       int32_t r = nw->dof[k];
       if (r >= 0 && !nw->held[k / (size_t)dim]) u[k] += nw->du[r];
