@@ -48,8 +48,9 @@ struct pp_flowstep {
   uint8_t *hdof;    /* held flag per DOF */
   pp_chol *chol;
   int have_factor;
-  double krylov_extra; /* the Krylov iterations' cost since the last factorisation, in solve-rate
-                          flops (rent-or-buy: see cost_factorise) */
+  double krylov_extra; /* what the Krylov iterations since the last factorisation cost beyond
+                          those on the fresh factor, in solve-rate flops (see cost_factorise) */
+  int fresh_iters;     /* GMRES iterations of the first solve on the current factor (-1: none yet) */
   /* Newton–Krylov (solver.flow: newton): GMRES on the full Jacobian, applied by differences
    * of the residual, right-preconditioned by the Picard matrix's factor; scratch made once */
   int newton;
@@ -421,9 +422,11 @@ static void matrix(pp_flowstep *f) {
 }
 
 /* Rent-or-buy for the preconditioner (as the mechanics' stale-factor CG, newton.c): GMRES
- * keeps the held Picard factor while its iterations since the factorisation cost less than
- * one, counted in flops at the rate of a triangular solve (a factorisation runs about
- * PP_CHOL_FACTOR_RATE times faster per flop).  The held factor goes stale as the step
+ * keeps the held Picard factor while the iterations it took since the factorisation beyond
+ * what the first solve on it took (the rent: a fresh factor needs a few too, the Picard
+ * matrix not being the Jacobian) cost less than one factorisation, counted in flops at the
+ * rate of a triangular solve (a factorisation runs about PP_CHOL_FACTOR_RATE times faster
+ * per flop).  The held factor goes stale as the step
  * changes (the matrix is storage + Δt × conductance): in the wing crack's adaptive steps
  * GMRES took up to 30 iterations a solve on it, 4 on a fresh one.  The cost model matches
  * the machine: a factorisation costs 14 (wing, 2D) and 16 (bar, 3D) Krylov iterations by
@@ -485,13 +488,15 @@ int pp_flowstep_solve(pp_flowstep *f, const double *theta, const double *u, cons
       for (int attempt = 0; attempt < 2 && rc != 0; ++attempt) {
         if (!f->have_factor || attempt == 1 || f->krylov_extra >= cost_factorise(f)) {
           f->krylov_extra = 0;
+          f->fresh_iters = -1;
           PP_CALL(pp_chol_factorise(f->chol, &f->J));
           f->have_factor = 1;
           f->st.factorisations++;
         }
         rc = gmres_step(f, &iters);
         f->st.krylov_iterations += iters;
-        f->krylov_extra += iters * cost_krylov(f);
+        if (f->fresh_iters < 0) f->fresh_iters = iters;
+        f->krylov_extra += (iters > f->fresh_iters ? iters - f->fresh_iters : 0) * cost_krylov(f);
         if (rc != 0) pp_error_clear(); /* then the Picard update below */
       }
     }
@@ -504,6 +509,8 @@ int pp_flowstep_solve(pp_flowstep *f, const double *theta, const double *u, cons
       }
       if (rc != 0) {
         PP_CALL(pp_chol_factorise(f->chol, &f->J));
+        f->krylov_extra = 0;
+        f->fresh_iters = -1;
         f->have_factor = 1;
         f->st.factorisations++;
         PP_CALL(pp_chol_solve(f->chol, f->R, f->dp));
@@ -589,6 +596,7 @@ pp_flowstep_stats pp_flowstep_get_stats(const pp_flowstep *f) { return f->st; }
 void pp_flowstep_reset(pp_flowstep *f) {
   f->have_factor = 0;
   f->krylov_extra = 0;
+  f->fresh_iters = -1;
 }
 
 int pp_flowstep_state(pp_flowstep *f, pp_state_part *parts) {

@@ -1,6 +1,7 @@
 /*
  * t512-flow-preconditioner — the flow stage renews the Picard factor that preconditions its
- * GMRES once the iterations on the held one have cost a factorisation (rent-or-buy).
+ * GMRES once the iterations on the held one beyond those the first solve on it took have
+ * cost a factorisation (rent-or-buy).
  *
  * The desiccation bar at its 2 mm (13,500 flow unknowns, 3D: a factorisation of its Picard
  * matrix costs about 16 Krylov iterations, so the rule has a choice to make; on the drying
@@ -14,12 +15,12 @@
  * What must hold:
  *  - the same answer: both stages stop at a mass residual below 1e-12 of the pore volume, so
  *    the water mass agrees to 1e-12 of the initial water and the pressures to 1e-6 of the
- *    largest suction (measured: 6e-16 kg/m and 2.6e-13);
+ *    largest suction (measured: 1e-14 kg/m and 3.1e-12);
  *  - the held factor is renewed: more than one factorisation, fewer than the fresh run's
- *    (measured 11 against 14);
+ *    (measured 7 against 14; 11 when every iteration was counted);
  *  - its Krylov iterations stay within twice the fresh run's plus 14 for each factorisation
- *    it saved (what one is worth by the rule's cost model; measured 206 against a bound of
- *    374).  The first factor kept for good (the behaviour before the rule) took 894
+ *    it saved (what one is worth by the rule's cost model; measured 237 against a bound of
+ *    430).  The first factor kept for good (the behaviour before the rule) took 894
  *    iterations on the bar's first ten adaptive steps, with two factorisations.
  */
 #include <math.h>
