@@ -70,6 +70,9 @@ struct pp_chol {
   int *p32;            /* n + 1 int32 offsets of the analysed pattern */
   uint64_t col_hash;   /* hash of the analysed column indices */
   double *r, *z, *p, *q; /* CG vectors, n each */
+  int32_t *gs;         /* symv row groups of the analysed pattern (see symv_groups) */
+  int64_t ng;          /* their number */
+  const pp_idx *gs_col; /* the column array last found to have the analysed pattern */
   double *scratch;     /* symv transposed-part scratch */
   size_t scratch_cap;  /* its capacity in doubles */
   pp_chol_stats st;
@@ -188,7 +191,11 @@ static void free_work(pp_chol *c) {
   free(c->p);
   free(c->q);
   free(c->scratch);
+  free(c->gs);
   c->p32 = NULL;
+  c->gs = NULL;
+  c->gs_col = NULL;
+  c->ng = 0;
   c->r = c->z = c->p = c->q = c->scratch = NULL;
   c->scratch_cap = 0;
 }
@@ -206,20 +213,80 @@ static void free_work(pp_chol *c) {
  * B·n for a well-ordered pattern.
  */
 
-/* Fixed blocks of the upper-triangle product: block b owns rows r0[b] .. r0[b+1] and puts its
- * transposed products for rows r0[b] .. hi[b] into scratch[off[b] ..]. */
+/*
+ * Row groups.  The rows of a point's d unknowns (numbered together, as the mechanics tangent
+ * numbers them) share their columns beyond the point's own d × d block.  A group of g rows
+ * r .. r+g-1 (g = 2 or 3) is recognised when row r+a holds the block's columns r+a .. r+g-1
+ * and then the same columns as row r after its first g.  The product reads those columns,
+ * x at them and the scratch at them once for the g rows instead of g times, and keeps the
+ * block's own products in registers.  A group is verified entry by entry, so any upper CSR
+ * is multiplied correctly; rows that form no group (a point with a prescribed component,
+ * the flow matrix) are taken one at a time.
+ */
+static int group_ok(const pp_csr *a, int64_t r, int g) {
+  const int64_t *ptr = a->ptr;
+  const pp_idx *col = a->col;
+  if (r + g > a->nrows) return 0;
+  const int64_t k0 = ptr[r], m = ptr[r + 1] - k0 - g; /* the shared columns */
+  if (m < 0) return 0;
+  for (int i = 0; i < g; ++i) {
+    const int64_t k = ptr[r + i];
+    if (ptr[r + i + 1] - k != g - i + m) return 0;
+    for (int b = 0; b < g - i; ++b)
+      if (col[k + b] != r + i + b) return 0;
+    if (i > 0 && memcmp(col + k + g - i, col + k0 + g, (size_t)m * sizeof *col) != 0) return 0;
+  }
+  return 1;
+}
+
+/* The groups of `a`: gs[0 .. ng] their first rows (gs[ng] = n).  O(nnz). */
+static int symv_groups(const pp_csr *a, int32_t **gs, int64_t *ng) {
+  int rc = 0;
+  const int64_t n = a->nrows;
+  int32_t *g = NULL;
+  PP_TRY(rc, pp_alloc_raw((size_t)n + 1, sizeof *g, (void **)&g, "symmetric product groups"));
+  int64_t k = 0;
+  for (int64_t r = 0; r < n;) {
+    int size = 1;
+    for (int c = 3; c >= 2 && size == 1; --c)
+      if (group_ok(a, r, c)) size = c;
+    g[k++] = (int32_t)r;
+    r += size;
+  }
+  g[k] = (int32_t)n;
+  *gs = g;
+  *ng = k;
+  return 0;
+fail:
+  return rc;
+}
+
+/* Rows in groups of two or three. */
+static int64_t grouped_count(const int32_t *gs, int64_t ng) {
+  int64_t k = 0;
+  for (int64_t g = 0; g < ng; ++g) k += gs[g + 1] - gs[g] > 1;
+  return k;
+}
+
+/* Fixed blocks of the upper-triangle product: block b owns rows r0[b] .. r0[b+1] (groups
+ * g0[b] .. g0[b+1] when gs is set) and puts its transposed products for rows r0[b] .. hi[b]
+ * into scratch[off[b] ..]. */
 typedef struct {
   int64_t r0[PP_SYMV_BLOCKS + 1];
+  int64_t g0[PP_SYMV_BLOCKS + 1];
   int64_t hi[PP_SYMV_BLOCKS];
   size_t off[PP_SYMV_BLOCKS + 1];
+  const int32_t *gs; /* row groups of a, or NULL: rows one by one */
 } symv_plan;
 
-/* Cut the rows at about equal nonzeros; depends only on the pattern.  O(n). */
-static int symv_plan_make(const pp_csr *a, symv_plan *pl) {
+/* Cut the rows at about equal nonzeros, at group starts; depends only on the pattern.
+ * O(n). */
+static int symv_plan_make(const pp_csr *a, const int32_t *gs, int64_t ng, symv_plan *pl) {
   const int64_t n = a->nrows, nnz = a->nnz;
   PP_CHECK(a->nrows == a->ncols, PP_ERR_INTERNAL, "symmetric product of a %d x %d matrix",
            a->nrows, a->ncols);
   PP_CHECK(a->val != NULL, PP_ERR_INTERNAL, "symmetric product of a pattern without values");
+  pl->gs = ng > 0 ? gs : NULL;
   for (int b = 0; b <= PP_SYMV_BLOCKS; ++b) {
     /* first row whose offset reaches b/B of the nonzeros (binary search) */
     const int64_t target = nnz / PP_SYMV_BLOCKS * b + nnz % PP_SYMV_BLOCKS * b / PP_SYMV_BLOCKS;
@@ -229,6 +296,16 @@ static int symv_plan_make(const pp_csr *a, symv_plan *pl) {
       if (a->ptr[mid] < target) lo = mid + 1; else up = mid;
     }
     pl->r0[b] = b == PP_SYMV_BLOCKS ? n : lo;
+    pl->g0[b] = 0;
+    if (gs && ng > 0) { /* back to the start of the group holding that row */
+      int64_t g = 0, h = ng;
+      while (g < h) {
+        const int64_t mid = g + (h - g) / 2;
+        if (gs[mid] <= pl->r0[b]) g = mid + 1; else h = mid;
+      }
+      pl->g0[b] = b == PP_SYMV_BLOCKS ? ng : g - 1;
+      pl->r0[b] = gs[pl->g0[b]];
+    }
   }
   pl->off[0] = 0;
   for (int b = 0; b < PP_SYMV_BLOCKS; ++b) {
@@ -248,6 +325,62 @@ static int symv_plan_make(const pp_csr *a, symv_plan *pl) {
   return 0;
 }
 
+/* One row r of the product: its own sum into y[r], the mirrored products into s. */
+static inline void symv_row(const int64_t *ptr, const pp_idx *col, const double *val,
+                            const double *x, double *y, double *s, int64_t r) {
+  const double xr = x[r];
+  double sum = 0;
+  for (int64_t k = ptr[r]; k < ptr[r + 1]; ++k) {
+    const pp_idx j = col[k];
+    const double v = val[k];
+    sum += v * x[j];
+    if (j != r) s[j] += v * xr; /* the mirrored entry (j, r) of the lower triangle */
+  }
+  y[r] = sum;
+}
+
+/* A group of three rows (symv_groups): the 3 × 3 block in registers, then the shared
+ * columns read once. */
+static inline void symv_group3(const int64_t *ptr, const pp_idx *col, const double *val,
+                               const double *x, double *y, double *s, int64_t r) {
+  const int64_t k0 = ptr[r], k1 = ptr[r + 1], k2 = ptr[r + 2], m = k1 - k0 - 3;
+  const double x0 = x[r], x1 = x[r + 1], x2 = x[r + 2];
+  const double a01 = val[k0 + 1], a02 = val[k0 + 2], a12 = val[k1 + 1];
+  double s0 = val[k0] * x0 + a01 * x1 + a02 * x2;
+  double s1 = a01 * x0 + val[k1] * x1 + a12 * x2;
+  double s2 = a02 * x0 + a12 * x1 + val[k2] * x2;
+  const pp_idx *cj = col + k0 + 3;
+  const double *v0 = val + k0 + 3, *v1 = val + k1 + 2, *v2 = val + k2 + 1;
+  for (int64_t q = 0; q < m; ++q) {
+    const pp_idx j = cj[q];
+    const double xj = x[j];
+    s0 += v0[q] * xj;
+    s1 += v1[q] * xj;
+    s2 += v2[q] * xj;
+    s[j] += v0[q] * x0 + v1[q] * x1 + v2[q] * x2;
+  }
+  y[r] = s0, y[r + 1] = s1, y[r + 2] = s2;
+}
+
+/* A group of two rows. */
+static inline void symv_group2(const int64_t *ptr, const pp_idx *col, const double *val,
+                               const double *x, double *y, double *s, int64_t r) {
+  const int64_t k0 = ptr[r], k1 = ptr[r + 1], m = k1 - k0 - 2;
+  const double x0 = x[r], x1 = x[r + 1], a01 = val[k0 + 1];
+  double s0 = val[k0] * x0 + a01 * x1;
+  double s1 = a01 * x0 + val[k1] * x1;
+  const pp_idx *cj = col + k0 + 2;
+  const double *v0 = val + k0 + 2, *v1 = val + k1 + 1;
+  for (int64_t q = 0; q < m; ++q) {
+    const pp_idx j = cj[q];
+    const double xj = x[j];
+    s0 += v0[q] * xj;
+    s1 += v1[q] * xj;
+    s[j] += v0[q] * x0 + v1[q] * x1;
+  }
+  y[r] = s0, y[r + 1] = s1;
+}
+
 /* y = A x with the plan and scratch of pl->off[B] doubles.  Phase 1: blocks in parallel,
  * each writing its rows of y and its scratch range.  Phase 2: rows in parallel, each adding
  * the scratch of the blocks covering it in block order. */
@@ -264,16 +397,18 @@ static void symv_run(const pp_csr *a, const symv_plan *pl, const double *x, doub
     const int64_t lo = pl->r0[b];
     double *s = scratch + pl->off[b] - lo; /* s[c] for lo <= c < hi[b] */
     memset(scratch + pl->off[b], 0, (pl->off[b + 1] - pl->off[b]) * sizeof *scratch);
-    for (int64_t r = lo; r < pl->r0[b + 1]; ++r) {
-      const double xr = x[r];
-      double sum = 0;
-      for (int64_t k = ptr[r]; k < ptr[r + 1]; ++k) {
-        const pp_idx j = col[k];
-        const double v = val[k];
-        sum += v * x[j];
-        if (j != r) s[j] += v * xr; /* the mirrored entry (j, r) of the lower triangle */
+    if (pl->gs) {
+      const int32_t *gs = pl->gs;
+      for (int64_t g = pl->g0[b]; g < pl->g0[b + 1]; ++g) {
+        const int64_t r = gs[g];
+        switch (gs[g + 1] - r) {
+          case 3: symv_group3(ptr, col, val, x, y, s, r); break;
+          case 2: symv_group2(ptr, col, val, x, y, s, r); break;
+          default: symv_row(ptr, col, val, x, y, s, r); break;
+        }
       }
-      y[r] = sum;
+    } else {
+      for (int64_t r = lo; r < pl->r0[b + 1]; ++r) symv_row(ptr, col, val, x, y, s, r);
     }
   }
   /* phase 2: y_i += scratch of every block covering row i, always in block order 0, 1, ... */
@@ -292,14 +427,18 @@ static void symv_run(const pp_csr *a, const symv_plan *pl, const double *x, doub
 int pp_csr_symv_upper(const pp_csr *a, const double *x, double *y) {
   int rc = 0;
   double *scratch = NULL;
+  int32_t *gs = NULL;
+  int64_t ng = 0;
   symv_plan pl;
   PP_CHECK(x != y, PP_ERR_INTERNAL, "pp_csr_symv_upper: x and y alias");
-  PP_TRY(rc, symv_plan_make(a, &pl));
+  PP_TRY(rc, symv_groups(a, &gs, &ng));
+  PP_TRY(rc, symv_plan_make(a, gs, ng, &pl));
   PP_TRY(rc, pp_alloc_raw(pl.off[PP_SYMV_BLOCKS] ? pl.off[PP_SYMV_BLOCKS] : 1, sizeof *scratch,
                           (void **)&scratch, "symmetric product scratch"));
   symv_run(a, &pl, x, y, scratch);
 fail:
   free(scratch);
+  free(gs);
   return rc;
 }
 
@@ -398,9 +537,11 @@ int pp_chol_analyse(pp_chol *c, const pp_csr *a) {
   PP_TRY(rc, pp_alloc(n1, sizeof *c->z, (void **)&c->z, "CG preconditioned residual"));
   PP_TRY(rc, pp_alloc(n1, sizeof *c->p, (void **)&c->p, "CG direction"));
   PP_TRY(rc, pp_alloc(n1, sizeof *c->q, (void **)&c->q, "CG product"));
+  PP_TRY(rc, symv_groups(a, &c->gs, &c->ng));
+  c->st.grouped_rows = a->nrows - c->ng + grouped_count(c->gs, c->ng);
   if (a->val) {
     symv_plan pl;
-    PP_TRY(rc, symv_plan_make(a, &pl));
+    PP_TRY(rc, symv_plan_make(a, c->gs, c->ng, &pl));
     c->scratch_cap = pl.off[PP_SYMV_BLOCKS] ? pl.off[PP_SYMV_BLOCKS] : 1;
     PP_TRY(rc, pp_alloc_raw(c->scratch_cap, sizeof *c->scratch, (void **)&c->scratch,
                             "symmetric product scratch"));
@@ -437,7 +578,21 @@ fail:
 
 /* ------------------------------------------------------------------ factorise */
 
-/* Is `a` the analysed pattern?  Offsets exactly (O(n)), columns by hash (O(nnz/threads)). */
+/* The analysed pattern's row groups for a product with `a`, or NULL (rows one by one).
+ * The offsets are compared on every call (O(n)); the columns by hash (O(nnz), a third of a
+ * product) only the first time a column array is seen: it is remembered, so CG on the same
+ * matrix (the mechanics tangent, whose pattern is fixed) does not pay for it again.
+ * Contract (cholesky.h): a matrix's column indices are not rewritten in place between
+ * calls. */
+static const int32_t *groups_for(pp_chol *c, const pp_csr *a) {
+  if (!c->gs || !c->p32 || a->nrows != c->n || a->ncols != c->n || a->nnz != c->nnz)
+    return NULL;
+  for (int64_t r = 0; r <= c->n; ++r)
+    if (a->ptr[r] != c->p32[r]) return NULL;
+  if (a->col != c->gs_col && pattern_hash(a) == c->col_hash) c->gs_col = a->col;
+  return a->col == c->gs_col ? c->gs : NULL;
+}
+
 static int same_pattern(const pp_chol *c, const pp_csr *a) {
   PP_CHECK(c->L && c->p32, PP_ERR_INTERNAL, "Cholesky factorisation before analysis");
   PP_CHECK(a->nrows == c->n && a->ncols == c->n && a->nnz == c->nnz, PP_ERR_INTERNAL,
@@ -608,7 +763,8 @@ int pp_chol_pcg(pp_chol *c, const pp_csr *a, const double *b, double *x, double 
   if (a->nrows != n || a->ncols != n)
     PP_FAIL(rc, PP_ERR_INTERNAL, "PCG on a %d x %d matrix with a factor of order %lld",
             a->nrows, a->ncols, (long long)n);
-  PP_TRY(rc, symv_plan_make(a, &pl));
+  /* the analysed pattern's row groups, if `a` has that pattern */
+  PP_TRY(rc, symv_plan_make(a, groups_for(c, a), c->ng, &pl));
   if (pl.off[PP_SYMV_BLOCKS] > c->scratch_cap) {
     free(c->scratch);
     c->scratch = NULL;

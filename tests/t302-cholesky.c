@@ -524,6 +524,122 @@ static void case_symv(void) {
   pp_csr_free(&a);
 }
 
+/* (e2) a point matrix's unknowns, numbered point by point as the mechanics tangent numbers
+ * them: P ⊗ B (P a grid matrix over points, B an SPD 3 × 3 coupling), with one component of
+ * every 7th point and two of every 11th prescribed (their rows and columns gone).  Its
+ * rows go through the product two or three at a time.  Checked: the product against a
+ * serial long-double one to 1e-13 of |A||x| (rounding of sums of a few hundred terms);
+ * bitwise the same at 1 and 2 threads; PCG on a stale factor reaches its 1e-12 by the same
+ * independent residual (1e-11 allows the true residual's own rounding); the grouped rows
+ * counted are the full points' and the two-component points'. */
+static pp_csr point_matrix(const pp_csr *P, int **ncomp_out) {
+  static const double B[3][3] = {{2.0, 0.5, 0.3}, {0.5, 2.0, 0.4}, {0.3, 0.4, 2.0}};
+  const int n = P->nrows;
+  int *nc = malloc((size_t)n * sizeof *nc), *first = malloc(((size_t)n + 1) * sizeof *first);
+  int comp[3][3] = {{0, 1, 2}, {0, 2, -1}, {1, -1, -1}}; /* kept components by kind */
+  first[0] = 0;
+  for (int i = 0; i < n; ++i) {
+    nc[i] = i % 11 == 5 ? 1 : i % 7 == 3 ? 2 : 3;
+    first[i + 1] = first[i] + nc[i];
+  }
+  const int nd = first[n];
+  pp_csr a = {.nrows = nd, .ncols = nd};
+  a.ptr = calloc((size_t)nd + 1, sizeof *a.ptr);
+  int64_t cap = 0;
+  for (int i = 0; i < n; ++i) cap += (P->ptr[i + 1] - P->ptr[i]) * 9;
+  a.col = malloc((size_t)cap * sizeof *a.col);
+  a.val = malloc((size_t)cap * sizeof *a.val);
+  int64_t k = 0;
+  for (int i = 0; i < n; ++i) {
+    const int *ci = comp[3 - nc[i]];
+    for (int p = 0; p < nc[i]; ++p) {
+      const int r = first[i] + p;
+      a.ptr[r] = k;
+      for (int64_t q = P->ptr[i]; q < P->ptr[i + 1]; ++q) { /* diagonal first, then j > i */
+        const int j = P->col[q];
+        const int *cj = comp[3 - nc[j]];
+        for (int b = j == i ? p : 0; b < nc[j]; ++b) {
+          a.col[k] = first[j] + b;
+          a.val[k++] = P->val[q] * B[ci[p]][cj[b]];
+        }
+      }
+    }
+  }
+  a.ptr[nd] = a.nnz = k;
+  free(first);
+  *ncomp_out = nc;
+  return a;
+}
+
+static void case_symv_groups(void) {
+  double gersh = 0;
+  pp_csr P = grid_matrix(110, 110, 1, 1.0, 300, &gersh);
+  int *nc = NULL;
+  pp_csr a = point_matrix(&P, &nc);
+  const int64_t n = a.nrows;
+  int64_t expect = 0;
+  for (int i = 0; i < P.nrows; ++i) expect += nc[i] > 1 ? nc[i] : 0;
+  double *x = random_vec(n), *y1 = malloc((size_t)n * 8), *y2 = malloc((size_t)n * 8);
+  set_threads(1);
+  CHECK(pp_csr_symv_upper(&a, x, y1) == 0, "grouped symv 1 thread: %s", pp_error_message());
+  set_threads(2);
+  CHECK(pp_csr_symv_upper(&a, x, y2) == 0, "grouped symv 2 threads");
+  CHECK(memcmp(y1, y2, (size_t)n * sizeof *y1) == 0, "grouped symv differs between 1 and 2 threads");
+  long double *yr = calloc((size_t)n, sizeof *yr), *mag = calloc((size_t)n, sizeof *mag);
+  for (int64_t i = 0; i < n; ++i)
+    for (int64_t k = a.ptr[i]; k < a.ptr[i + 1]; ++k) {
+      const int64_t j = a.col[k];
+      yr[i] += (long double)a.val[k] * x[j];
+      mag[i] += fabsl((long double)a.val[k] * x[j]);
+      if (j != i) {
+        yr[j] += (long double)a.val[k] * x[i];
+        mag[j] += fabsl((long double)a.val[k] * x[i]);
+      }
+    }
+  double worst = 0;
+  for (int64_t i = 0; i < n; ++i) worst = fmax(worst, (double)(fabsl(y1[i] - yr[i]) / mag[i]));
+  printf("grouped symv: %lld unknowns of %d points, %lld nonzeros; vs serial reference %.3g\n",
+         (long long)n, P.nrows, (long long)a.nnz, worst);
+  CHECK(worst <= 1e-13, "grouped symv vs serial reference %g", worst);
+
+  pp_chol *c = NULL;
+  CHECK(pp_chol_create(&c) == 0 && pp_chol_analyse(c, &a) == 0 && pp_chol_factorise(c, &a) == 0,
+        "grouped factor: %s", pp_error_message());
+  const pp_chol_stats st = pp_chol_get_stats(c);
+  printf("grouped rows: %lld (full and two-component points: %lld)\n",
+         (long long)st.grouped_rows, (long long)expect);
+  CHECK(st.grouped_rows >= expect, "grouped rows %lld < %lld", (long long)st.grouped_rows,
+        (long long)expect);
+  pp_csr a2 = csr_copy(&a);
+  perturb(&a2, 200, 200);
+  int it1 = 0, it2 = 0;
+  double r1 = 0, r2 = 0;
+  memset(y1, 0, (size_t)n * 8);
+  memset(y2, 0, (size_t)n * 8);
+  set_threads(1);
+  CHECK(pp_chol_pcg(c, &a2, x, y1, 1e-12, 100, &it1, &r1) == 0, "grouped pcg 1: %s",
+        pp_error_message());
+  set_threads(2);
+  CHECK(pp_chol_pcg(c, &a2, x, y2, 1e-12, 100, &it2, &r2) == 0, "grouped pcg 2: %s",
+        pp_error_message());
+  CHECK_EQ(it1, it2);
+  CHECK(r1 == r2 && memcmp(y1, y2, (size_t)n * sizeof *y1) == 0,
+        "grouped PCG differs between 1 and 2 threads");
+  const double rr = relres_ref(&a2, x, y1);
+  printf("grouped stale PCG: %d iterations, relres %.3g (independent %.3g)\n", it1, r1, rr);
+  CHECK(rr <= 1e-11, "grouped PCG residual by the serial product %g", rr);
+  pp_chol_destroy(&c);
+  pp_csr_free(&a2);
+  free(mag);
+  free(yr);
+  free(y2);
+  free(y1);
+  free(x);
+  free(nc);
+  pp_csr_free(&a);
+  pp_csr_free(&P);
+}
+
 /* (g) a matrix numbered in pp_chol_fill_order's order and analysed with pp_chol_keep_order
  * (the Newton solver's way of avoiding CHOLMOD's permuted copies): same fill as CHOLMOD's own
  * ordering of the original, to the entry, since that order is the one CHOLMOD would use;
@@ -598,5 +714,6 @@ int main(void) {
   case_not_spd_and_mismatch();
   case_simplicial();
   case_symv();
+  case_symv_groups();
   return check_status("t302-cholesky");
 }

@@ -47,6 +47,8 @@ typedef struct {
   double flops_factor;  /**< floating-point operations of one numeric factorisation */
   int supernodal;       /**< 1 if CHOLMOD chose the supernodal method */
   const char *ordering; /**< "amd", "metis", "nesdis", "natural", ... */
+  int64_t grouped_rows; /**< rows the symmetric product takes two or three at a time (a
+                             point's unknowns sharing their columns) */
   int analyses, factorisations, solves, pcg_calls, pcg_iterations;
   double t_analyse, t_factorise, t_solve, t_pcg;
 } pp_chol_stats;
@@ -107,7 +109,10 @@ int pp_chol_solve(pp_chol *c, const double *b, double *x);
 
 /**
  * Preconditioned CG on A x = b (A upper-triangular symmetric CSR of the analysed pattern)
- * with the current factor as preconditioner; x holds the initial guess on entry.
+ * with the current factor as preconditioner; x holds the initial guess on entry.  The
+ * product takes a point's rows together when `a` has the analysed pattern; that is checked
+ * in full the first time `a`'s column array is seen, and then by its offsets only: do not
+ * rewrite a matrix's column indices in place between calls (its values may change).
  * @param[in]  rtol      stop when ‖b − A x‖₂ ≤ rtol ‖b‖₂
  * @param[in]  maxit     iteration cap
  * @param[out] iters     iterations done
@@ -126,7 +131,9 @@ pp_chol_stats pp_chol_get_stats(const pp_chol *c);
  * y = A x for a symmetric matrix stored as its upper triangle.  Rows are cut into
  * PP_SYMV_BLOCKS fixed blocks (not one per thread); each block accumulates the transposed
  * part in its own vector and the vectors are summed in block order, so y is bitwise the
- * same at any thread count.  OpenMP over blocks.
+ * same at any thread count.  OpenMP over blocks.  Rows of one point's unknowns that share
+ * their columns are taken two or three at a time (found entry by entry on each call here,
+ * once per analysis inside pp_chol_pcg).
  */
 int pp_csr_symv_upper(const pp_csr *a, const double *x, double *y);
 
