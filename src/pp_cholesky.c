@@ -216,12 +216,15 @@ static void free_work(pp_chol *c) {
 /*
  * Row groups.  The rows of a point's d unknowns (numbered together, as the mechanics tangent
  * numbers them) share their columns beyond the point's own d × d block.  A group of g rows
- * r .. r+g-1 (g = 2 or 3) is recognised when row r+a holds the block's columns r+a .. r+g-1
- * and then the same columns as row r after its first g.  The product reads those columns,
- * x at them and the scratch at them once for the g rows instead of g times, and keeps the
- * block's own products in registers.  A group is verified entry by entry, so any upper CSR
- * is multiplied correctly; rows that form no group (a point with a prescribed component,
- * the flow matrix) are taken one at a time.
+ * r .. r+g-1 is recognised when row r+a holds the block's columns r+a .. r+g-1 and then the
+ * same columns as row r after its first g.  The product reads those columns, x at them and
+ * the scratch at them once for the g rows instead of g times, and keeps the block's own
+ * products in registers.  A group is verified entry by entry, so any upper CSR is
+ * multiplied correctly; rows that form no group (a point with a prescribed component, the
+ * flow matrix) are taken one at a time.  Only groups of three are formed: on the 3D bar
+ * they cut the product's time by about a third, while pairs (2D) made it slower (2,002
+ * against 1,807 profile samples over the wing crack at 2 mm, rows of 240 nonzeros that
+ * stay in cache, where reading them twice costs little).
  */
 static int group_ok(const pp_csr *a, int64_t r, int g) {
   const int64_t *ptr = a->ptr;
@@ -248,8 +251,7 @@ static int symv_groups(const pp_csr *a, int32_t **gs, int64_t *ng) {
   int64_t k = 0;
   for (int64_t r = 0; r < n;) {
     int size = 1;
-    for (int c = 3; c >= 2 && size == 1; --c)
-      if (group_ok(a, r, c)) size = c;
+    if (group_ok(a, r, 3)) size = 3;
     g[k++] = (int32_t)r;
     r += size;
   }
@@ -261,7 +263,7 @@ fail:
   return rc;
 }
 
-/* Rows in groups of two or three. */
+/* Rows in groups of three. */
 static int64_t grouped_count(const int32_t *gs, int64_t ng) {
   int64_t k = 0;
   for (int64_t g = 0; g < ng; ++g) k += gs[g + 1] - gs[g] > 1;
@@ -362,25 +364,6 @@ static inline void symv_group3(const int64_t *ptr, const pp_idx *col, const doub
   y[r] = s0, y[r + 1] = s1, y[r + 2] = s2;
 }
 
-/* A group of two rows. */
-static inline void symv_group2(const int64_t *ptr, const pp_idx *col, const double *val,
-                               const double *x, double *y, double *s, int64_t r) {
-  const int64_t k0 = ptr[r], k1 = ptr[r + 1], m = k1 - k0 - 2;
-  const double x0 = x[r], x1 = x[r + 1], a01 = val[k0 + 1];
-  double s0 = val[k0] * x0 + a01 * x1;
-  double s1 = a01 * x0 + val[k1] * x1;
-  const pp_idx *cj = col + k0 + 2;
-  const double *v0 = val + k0 + 2, *v1 = val + k1 + 1;
-  for (int64_t q = 0; q < m; ++q) {
-    const pp_idx j = cj[q];
-    const double xj = x[j];
-    s0 += v0[q] * xj;
-    s1 += v1[q] * xj;
-    s[j] += v0[q] * x0 + v1[q] * x1;
-  }
-  y[r] = s0, y[r + 1] = s1;
-}
-
 /* y = A x with the plan and scratch of pl->off[B] doubles.  Phase 1: blocks in parallel,
  * each writing its rows of y and its scratch range.  Phase 2: rows in parallel, each adding
  * the scratch of the blocks covering it in block order. */
@@ -403,7 +386,6 @@ static void symv_run(const pp_csr *a, const symv_plan *pl, const double *x, doub
         const int64_t r = gs[g];
         switch (gs[g + 1] - r) {
           case 3: symv_group3(ptr, col, val, x, y, s, r); break;
-          case 2: symv_group2(ptr, col, val, x, y, s, r); break;
           default: symv_row(ptr, col, val, x, y, s, r); break;
         }
       }

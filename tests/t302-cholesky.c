@@ -527,11 +527,11 @@ static void case_symv(void) {
 /* (e2) a point matrix's unknowns, numbered point by point as the mechanics tangent numbers
  * them: P ⊗ B (P a grid matrix over points, B an SPD 3 × 3 coupling), with one component of
  * every 7th point and two of every 11th prescribed (their rows and columns gone).  Its
- * rows go through the product two or three at a time.  Checked: the product against a
+ * full points' rows go through the product three at a time.  Checked: the product against a
  * serial long-double one to 1e-13 of |A||x| (rounding of sums of a few hundred terms);
  * bitwise the same at 1 and 2 threads; PCG on a stale factor reaches its 1e-12 by the same
  * independent residual (1e-11 allows the true residual's own rounding); the grouped rows
- * counted are the full points' and the two-component points'. */
+ * counted are at least the full points' (the others' rows are taken one by one). */
 static pp_csr point_matrix(const pp_csr *P, int **ncomp_out) {
   static const double B[3][3] = {{2.0, 0.5, 0.3}, {0.5, 2.0, 0.4}, {0.3, 0.4, 2.0}};
   const int n = P->nrows;
@@ -578,7 +578,7 @@ static void case_symv_groups(void) {
   pp_csr a = point_matrix(&P, &nc);
   const int64_t n = a.nrows;
   int64_t expect = 0;
-  for (int i = 0; i < P.nrows; ++i) expect += nc[i] > 1 ? nc[i] : 0;
+  for (int i = 0; i < P.nrows; ++i) expect += nc[i] == 3 ? 3 : 0;
   double *x = random_vec(n), *y1 = malloc((size_t)n * 8), *y2 = malloc((size_t)n * 8);
   set_threads(1);
   CHECK(pp_csr_symv_upper(&a, x, y1) == 0, "grouped symv 1 thread: %s", pp_error_message());
@@ -606,7 +606,7 @@ static void case_symv_groups(void) {
   CHECK(pp_chol_create(&c) == 0 && pp_chol_analyse(c, &a) == 0 && pp_chol_factorise(c, &a) == 0,
         "grouped factor: %s", pp_error_message());
   const pp_chol_stats st = pp_chol_get_stats(c);
-  printf("grouped rows: %lld (full and two-component points: %lld)\n",
+  printf("grouped rows: %lld (full points' rows: %lld)\n",
          (long long)st.grouped_rows, (long long)expect);
   CHECK(st.grouped_rows >= expect, "grouped rows %lld < %lld", (long long)st.grouped_rows,
         (long long)expect);

@@ -47,7 +47,7 @@ typedef struct {
   double flops_factor;  /**< floating-point operations of one numeric factorisation */
   int supernodal;       /**< 1 if CHOLMOD chose the supernodal method */
   const char *ordering; /**< "amd", "metis", "nesdis", "natural", ... */
-  int64_t grouped_rows; /**< rows the symmetric product takes two or three at a time (a
+  int64_t grouped_rows; /**< rows the symmetric product takes three at a time (a 3D
                              point's unknowns sharing their columns) */
   int analyses, factorisations, solves, pcg_calls, pcg_iterations;
   double t_analyse, t_factorise, t_solve, t_pcg;
@@ -131,8 +131,8 @@ pp_chol_stats pp_chol_get_stats(const pp_chol *c);
  * y = A x for a symmetric matrix stored as its upper triangle.  Rows are cut into
  * PP_SYMV_BLOCKS fixed blocks (not one per thread); each block accumulates the transposed
  * part in its own vector and the vectors are summed in block order, so y is bitwise the
- * same at any thread count.  OpenMP over blocks.  Rows of one point's unknowns that share
- * their columns are taken two or three at a time (found entry by entry on each call here,
+ * same at any thread count.  OpenMP over blocks.  The three rows of a 3D point's unknowns
+ * that share their columns are taken together (found entry by entry on each call here,
  * once per analysis inside pp_chol_pcg).
  */
 int pp_csr_symv_upper(const pp_csr *a, const double *x, double *y);
