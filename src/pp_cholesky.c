@@ -765,7 +765,12 @@ int pp_chol_pcg(pp_chol *c, const pp_csr *a, const double *b, double *x, double 
     goto done;
   }
   const double tol = rtol * bnorm;
-  double rnorm = residual(c, a, &pl, b, x, r);
+  /* from x = 0 (how the Newton solver starts each solve) r = b, without a product */
+  int64_t nz = 0;
+  while (nz < n && x[nz] == 0) ++nz;
+  double rnorm = bnorm;
+  if (nz < n) rnorm = residual(c, a, &pl, b, x, r);
+  else memcpy(r, b, (size_t)n * sizeof *r);
   if (!isfinite(rnorm)) PP_FAIL(rc, PP_ERR_NUMERIC, "PCG: initial residual is not finite");
 
   /* Outer loop: restart from the true residual whenever the recursively updated one says
