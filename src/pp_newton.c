@@ -33,10 +33,12 @@
                              by ~1e-6 of the motion, soft enough that the penalty forces
                              (k u ~ 1e4 × the load) leave the residual test 1e-8 × the load
                              well above their round-off */
-#define PCG_ETA 1e-3 /* CG on a stale factor cuts the Newton residual by this much: a solve to
-                        1e-11 (as before) cost 1.7 times the time in the bar's first cracking
-                        step (760 CG iterations against 408) for the same bonds broken and the
-                        displacements within 3e-9 */
+#define PCG_ETA 1e-2 /* CG on a stale factor cuts the Newton residual by this much: a solve to
+                        1e-11 cost 1.7 times the time in the bar's first cracking step (760 CG
+                        iterations against 408 at 1e-3) for the same bonds broken and the
+                        displacements within 3e-9; 1e-2 against 1e-3 on seven later cracking
+                        steps of the bar: 299 CG iterations against 393, 170 Newton against
+                        166, the same bonds, steps and water mass, 0.80 of the wall */
 #define REFRESH_CONTRACTION 0.1 /* refresh: an iteration that cuts the residual by less than
                                    this factor gets a new tangent */
 

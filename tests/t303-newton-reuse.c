@@ -114,7 +114,7 @@ static double rnorm(prob *q, const double *u) {
   return sqrt(s);
 }
 
-/* Bonds break across part of a plane: CG on the stale factor, to 1e-3 per Newton iteration, reaches
+/* Bonds break across part of a plane: CG on the stale factor, to 1e-2 per Newton iteration, reaches
  * the answer of a fresh factorisation. */
 static void case_stale_cg(void) {
   static prob q;

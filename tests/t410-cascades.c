@@ -16,10 +16,10 @@
  *    stretch is within that state's error of the limit.  Counts, so compared exactly;
  *  - the step sizes within 1 %: both runs' accepted states agree to the Newton tolerance,
  *    but `approach` divides the margin to the limit by its rate, which magnifies that
- *    difference (measured: 0.12 % at most);
- *  - the reaction curve within 1e-4 of its peak (measured 1.7e-6: the 1e-8 residual test
+ *    difference (measured: 0.35 % at most; 0.12 % when CG solved to 1e-3, not 1e-2);
+ *  - the reaction curve within 1e-4 of its peak (measured 3e-6: the 1e-8 residual test
  *    and the step sizes above);
- *  - fewer Newton iterations in all with the default (measured 199 against 286): the point
+ *  - fewer Newton iterations in all with the default (measured 289 against 365): the point
  *    of the key.  A count, not a timing.
  *
  * Second, a cascade in a step that halving would take below time.min_step is followed to
