@@ -441,6 +441,16 @@ static double cost_krylov(const pp_flowstep *f) {
   return 4.0 * (double)cs.nnz_factor + 10.0 * (double)f->A.nnz + 100.0 * (double)f->n;
 }
 
+/* A new factor of the Picard matrix, its rent starting afresh. */
+static int refactorise(pp_flowstep *f) {
+  PP_CALL(pp_chol_factorise(f->chol, &f->J));
+  f->have_factor = 1;
+  f->krylov_extra = 0;
+  f->fresh_iters = -1;
+  f->st.factorisations++;
+  return 0;
+}
+
 int pp_flowstep_solve(pp_flowstep *f, const double *theta, const double *u, const uint8_t *state,
                       const double *zeta) {
   const double t0 = pp_wtime();
@@ -486,13 +496,8 @@ int pp_flowstep_solve(pp_flowstep *f, const double *theta, const double *u, cons
        * (stale) first, as Picard's CG does; refactorised when GMRES does not converge */
       f->cur_u = u, f->cur_state = state, f->cur_zeta = zeta;
       for (int attempt = 0; attempt < 2 && rc != 0; ++attempt) {
-        if (!f->have_factor || attempt == 1 || f->krylov_extra >= cost_factorise(f)) {
-          f->krylov_extra = 0;
-          f->fresh_iters = -1;
-          PP_CALL(pp_chol_factorise(f->chol, &f->J));
-          f->have_factor = 1;
-          f->st.factorisations++;
-        }
+        if (!f->have_factor || attempt == 1 || f->krylov_extra >= cost_factorise(f))
+          PP_CALL(refactorise(f));
         rc = gmres_step(f, &iters);
         f->st.krylov_iterations += iters;
         if (f->fresh_iters < 0) f->fresh_iters = iters;
@@ -508,11 +513,7 @@ int pp_flowstep_solve(pp_flowstep *f, const double *theta, const double *u, cons
         else pp_error_clear();
       }
       if (rc != 0) {
-        PP_CALL(pp_chol_factorise(f->chol, &f->J));
-        f->krylov_extra = 0;
-        f->fresh_iters = -1;
-        f->have_factor = 1;
-        f->st.factorisations++;
+        PP_CALL(refactorise(f));
         PP_CALL(pp_chol_solve(f->chol, f->R, f->dp));
       }
     }

@@ -186,6 +186,60 @@ static void set_threads(int t) {
 #endif
 }
 
+/* y1, y2 = A x at 1 and 2 threads; they must agree to the bit. */
+static void symv_both_threads(const pp_csr *a, const double *x, double *y1, double *y2,
+                              const char *what) {
+  set_threads(1);
+  CHECK(pp_csr_symv_upper(a, x, y1) == 0, "%s 1 thread: %s", what, pp_error_message());
+  set_threads(2);
+  CHECK(pp_csr_symv_upper(a, x, y2) == 0, "%s 2 threads: %s", what, pp_error_message());
+  CHECK(memcmp(y1, y2, (size_t)a->nrows * sizeof *y1) == 0, "%s differs between 1 and 2 threads",
+        what);
+}
+
+/* The largest error of y = A x against a serial long-double product, entry by entry, in
+ * units of Σ|a_ij x_j| (independent of the library). */
+static double symv_ref_error(const pp_csr *a, const double *x, const double *y) {
+  const int64_t n = a->nrows;
+  long double *yr = calloc((size_t)n, sizeof *yr), *mag = calloc((size_t)n, sizeof *mag);
+  for (int64_t i = 0; i < n; ++i)
+    for (int64_t k = a->ptr[i]; k < a->ptr[i + 1]; ++k) {
+      const int64_t j = a->col[k];
+      yr[i] += (long double)a->val[k] * x[j];
+      mag[i] += fabsl((long double)a->val[k] * x[j]);
+      if (j != i) {
+        yr[j] += (long double)a->val[k] * x[i];
+        mag[j] += fabsl((long double)a->val[k] * x[i]);
+      }
+    }
+  double worst = 0;
+  for (int64_t i = 0; i < n; ++i) worst = fmax(worst, (double)(fabsl(y[i] - yr[i]) / mag[i]));
+  free(mag);
+  free(yr);
+  return worst;
+}
+
+/* Stale-factor PCG on a (to 1e-12 from x = 0) at 1 and 2 threads into y1, y2: the same
+ * iterations, residual and iterates to the bit.  Returns the iterations; *rel the residual. */
+static int pcg_both_threads(pp_chol *c, const pp_csr *a, const double *b, double *y1,
+                            double *y2, double *rel, const char *what) {
+  const size_t n = (size_t)a->nrows;
+  int it1 = 0, it2 = 0;
+  double r2 = 0;
+  memset(y1, 0, n * sizeof *y1);
+  memset(y2, 0, n * sizeof *y2);
+  set_threads(1);
+  CHECK(pp_chol_pcg(c, a, b, y1, 1e-12, 100, &it1, rel) == 0, "%s 1: %s", what,
+        pp_error_message());
+  set_threads(2);
+  CHECK(pp_chol_pcg(c, a, b, y2, 1e-12, 100, &it2, &r2) == 0, "%s 2: %s", what,
+        pp_error_message());
+  CHECK_EQ(it1, it2);
+  CHECK(*rel == r2 && memcmp(y1, y2, n * sizeof *y1) == 0, "%s differs between 1 and 2 threads",
+        what);
+  return it1;
+}
+
 /* "Break" a few couplings (value → 0, diagonals lose |v|: dominance margin stays 1) and
  * stiffen a few diagonals by 5 %: a small change of the same pattern. */
 static void perturb(pp_csr *a, int nbreak, int nstiff) {
@@ -472,25 +526,8 @@ static void case_symv(void) {
   pp_csr a = grid_matrix(210, 210, 1, 1.0, 300, &gersh); /* 2D: cheap to factorise */
   const int64_t n = a.nrows;
   double *x = random_vec(n), *y1 = malloc((size_t)n * 8), *y2 = malloc((size_t)n * 8);
-  set_threads(1);
-  CHECK(pp_csr_symv_upper(&a, x, y1) == 0, "symv 1 thread");
-  set_threads(2);
-  CHECK(pp_csr_symv_upper(&a, x, y2) == 0, "symv 2 threads");
-  CHECK(memcmp(y1, y2, (size_t)n * sizeof *y1) == 0, "symv differs between 1 and 2 threads");
-  /* serial long-double reference, entry-wise */
-  long double *yr = calloc((size_t)n, sizeof *yr), *mag = calloc((size_t)n, sizeof *mag);
-  for (int64_t i = 0; i < n; ++i)
-    for (int64_t k = a.ptr[i]; k < a.ptr[i + 1]; ++k) {
-      const int64_t j = a.col[k];
-      yr[i] += (long double)a.val[k] * x[j];
-      mag[i] += fabsl((long double)a.val[k] * x[j]);
-      if (j != i) {
-        yr[j] += (long double)a.val[k] * x[i];
-        mag[j] += fabsl((long double)a.val[k] * x[i]);
-      }
-    }
-  worst = 0;
-  for (int64_t i = 0; i < n; ++i) worst = fmax(worst, (double)(fabsl(y1[i] - yr[i]) / mag[i]));
+  symv_both_threads(&a, x, y1, y2, "symv");
+  worst = symv_ref_error(&a, x, y1);
   CHECK(worst <= 1e-13, "symv vs serial reference %g", worst);
   CHECK(pp_csr_symv_upper(&a, x, x) == PP_ERR_INTERNAL, "aliasing refused");
 
@@ -500,24 +537,13 @@ static void case_symv(void) {
         "large factor: %s", pp_error_message());
   pp_csr a2 = csr_copy(&a);
   perturb(&a2, 200, 200);
-  int it1 = 0, it2 = 0;
-  double r1 = 0, r2 = 0;
-  memset(y1, 0, (size_t)n * 8);
-  memset(y2, 0, (size_t)n * 8);
-  set_threads(1);
-  CHECK(pp_chol_pcg(c, &a2, x, y1, 1e-12, 100, &it1, &r1) == 0, "pcg 1: %s", pp_error_message());
-  set_threads(2);
-  CHECK(pp_chol_pcg(c, &a2, x, y2, 1e-12, 100, &it2, &r2) == 0, "pcg 2: %s", pp_error_message());
+  double r1 = 0;
+  const int it1 = pcg_both_threads(c, &a2, x, y1, y2, &r1, "PCG");
   printf("large: n %lld, nnz %lld; stale PCG %d iterations, relres %.3g\n", (long long)n,
          (long long)a.nnz, it1, r1);
-  CHECK_EQ(it1, it2);
   CHECK(it1 < 30, "large stale PCG %d iterations", it1);
-  CHECK(r1 == r2 && memcmp(y1, y2, (size_t)n * sizeof *y1) == 0,
-        "PCG differs between 1 and 2 threads");
   pp_chol_destroy(&c);
   pp_csr_free(&a2);
-  free(mag);
-  free(yr);
   free(y2);
   free(y1);
   free(x);
@@ -580,24 +606,8 @@ static void case_symv_groups(void) {
   int64_t expect = 0;
   for (int i = 0; i < P.nrows; ++i) expect += nc[i] == 3 ? 3 : 0;
   double *x = random_vec(n), *y1 = malloc((size_t)n * 8), *y2 = malloc((size_t)n * 8);
-  set_threads(1);
-  CHECK(pp_csr_symv_upper(&a, x, y1) == 0, "grouped symv 1 thread: %s", pp_error_message());
-  set_threads(2);
-  CHECK(pp_csr_symv_upper(&a, x, y2) == 0, "grouped symv 2 threads");
-  CHECK(memcmp(y1, y2, (size_t)n * sizeof *y1) == 0, "grouped symv differs between 1 and 2 threads");
-  long double *yr = calloc((size_t)n, sizeof *yr), *mag = calloc((size_t)n, sizeof *mag);
-  for (int64_t i = 0; i < n; ++i)
-    for (int64_t k = a.ptr[i]; k < a.ptr[i + 1]; ++k) {
-      const int64_t j = a.col[k];
-      yr[i] += (long double)a.val[k] * x[j];
-      mag[i] += fabsl((long double)a.val[k] * x[j]);
-      if (j != i) {
-        yr[j] += (long double)a.val[k] * x[i];
-        mag[j] += fabsl((long double)a.val[k] * x[i]);
-      }
-    }
-  double worst = 0;
-  for (int64_t i = 0; i < n; ++i) worst = fmax(worst, (double)(fabsl(y1[i] - yr[i]) / mag[i]));
+  symv_both_threads(&a, x, y1, y2, "grouped symv");
+  const double worst = symv_ref_error(&a, x, y1);
   printf("grouped symv: %lld unknowns of %d points, %lld nonzeros; vs serial reference %.3g\n",
          (long long)n, P.nrows, (long long)a.nnz, worst);
   CHECK(worst <= 1e-13, "grouped symv vs serial reference %g", worst);
@@ -612,26 +622,13 @@ static void case_symv_groups(void) {
         (long long)expect);
   pp_csr a2 = csr_copy(&a);
   perturb(&a2, 200, 200);
-  int it1 = 0, it2 = 0;
-  double r1 = 0, r2 = 0;
-  memset(y1, 0, (size_t)n * 8);
-  memset(y2, 0, (size_t)n * 8);
-  set_threads(1);
-  CHECK(pp_chol_pcg(c, &a2, x, y1, 1e-12, 100, &it1, &r1) == 0, "grouped pcg 1: %s",
-        pp_error_message());
-  set_threads(2);
-  CHECK(pp_chol_pcg(c, &a2, x, y2, 1e-12, 100, &it2, &r2) == 0, "grouped pcg 2: %s",
-        pp_error_message());
-  CHECK_EQ(it1, it2);
-  CHECK(r1 == r2 && memcmp(y1, y2, (size_t)n * sizeof *y1) == 0,
-        "grouped PCG differs between 1 and 2 threads");
+  double r1 = 0;
+  const int it1 = pcg_both_threads(c, &a2, x, y1, y2, &r1, "grouped PCG");
   const double rr = relres_ref(&a2, x, y1);
   printf("grouped stale PCG: %d iterations, relres %.3g (independent %.3g)\n", it1, r1, rr);
   CHECK(rr <= 1e-11, "grouped PCG residual by the serial product %g", rr);
   pp_chol_destroy(&c);
   pp_csr_free(&a2);
-  free(mag);
-  free(yr);
   free(y2);
   free(y1);
   free(x);
