@@ -346,11 +346,11 @@ static int cmd_run(const options *o) {
   if (!o->quiet) fprintf(stderr, "periporo: scene %s (%dD), building the model\n", s->name, s->dim);
   PP_TRY(rc, pp_model_build(s, 1, &m));
   if (!o->quiet)
-    fprintf(stderr, "periporo: %lld points, %lld bonds, %lld + %lld unknowns; built in %.2f s on %d threads\n",
+    fprintf(stderr, "periporo: %lld points, %lld bonds, %lld + %lld unknowns; built in %.2f s on %d thread%s\n",
             (long long)m->sizes.points, (long long)m->sizes.bonds, (long long)m->sizes.dofs_mechanics,
             (long long)m->sizes.dofs_flow,
             m->sizes.time_points_s + m->sizes.time_cells_s + m->sizes.time_bonds_s,
-            threads_in_use());
+            threads_in_use(), threads_in_use() == 1 ? "" : "s");
   snprintf(dir, sizeof dir, "%s",
            o->restart ? o->restart : o->outdir ? o->outdir : s->output.directory);
   if (o->restart) {
