@@ -222,7 +222,7 @@ void BM_mech_solve_oblique2d(benchmark::State &state) {
       for (int a = 0; a < 2; ++a) presc[static_cast<size_t>(i) * 2 + a] = 1, u[static_cast<size_t>(i) * 2 + a] = hi ? 3e-5 : -3e-5;
   }
   pp_newton_problem prob{&c, 2, p->n, &c.pat, cb_res, cb_prep, cb_row};
-  pp_newton_opts o{1e-8, 0, 5, 0, 40, 0, 0};
+  pp_newton_opts o{1e-8, 0, 5, 0, 40, 0, 0, 0};
   pp_newton *nw = nullptr;
   if (pp_newton_create(&prob, presc.data(), &o, &nw)) {
     state.SkipWithError(pp_error_message());

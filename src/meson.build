@@ -12,6 +12,7 @@ srcs += files(
   'pp_bonds.c',
   'pp_csr.c',
   'pp_cholesky.c',
+  'pp_cholesky_single.c',
   'pp_model.c',
   'pp_solid.c',
   'pp_fluid.c',

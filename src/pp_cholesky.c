@@ -26,7 +26,11 @@
  * equal nonzeros; each block writes its own rows of y and accumulates the transposed
  * (below-diagonal) products in a private scratch range, and the scratch is added to y in
  * block order.  CG dot products are fixed-block partial sums added in block order.  Neither
- * depends on the OpenMP thread count; the CHOLMOD solve depends only on OpenBLAS.
+ * depends on the OpenMP thread count; the CHOLMOD solve depends only on OpenBLAS, the
+ * single-precision one (pp_cholesky_single.c) on nothing but the factor.
+ *
+ * Single precision (pp_chol_set_single).  A supernodal factor is rounded to float in place
+ * after each factorisation and solved by pp_cholesky_single.c instead of cholmod_solve2.
  *
  * Allocation.  analyse allocates everything the solve / pcg path needs (CG vectors, symv
  * scratch); the first cholmod_solve2 allocates X, Y, E, which later solves reuse.
@@ -44,6 +48,7 @@
 #include <suitesparse/cholmod.h>
 
 #include "periporo/error.h"
+#include "pp_cholesky_internal.h"
 
 /* OpenBLAS's extension (cblas.h declares it, but where cblas.h lives differs between its
  * pthread and OpenMP builds) */
@@ -64,6 +69,10 @@ struct pp_chol {
   const char *kept;    /* pp_chol_keep_order: the caller's ordering, else NULL */
   cholmod_factor *L;   /* symbolic + numeric factor of the analysed pattern, or NULL */
   cholmod_dense *X, *Y, *E; /* cholmod_solve2 solution and workspace, reused */
+  int single;          /* pp_chol_set_single: round supernodal factors to float */
+  int rounded;         /* L->x holds the rounded factor (pp_cholesky_single.c) */
+  double *swork;       /* its solve's scratch */
+  double *pwork;       /* n: the permuted vector for it, when L->Perm is not the identity */
   int factored;        /* 1 when L holds a valid numeric factor */
   int64_t minor;       /* row (caller's order) of the last non-positive pivot, or -1 */
   int64_t n, nnz;      /* analysed order and upper nonzeros */
@@ -181,6 +190,10 @@ static void free_factor(pp_chol *c) {
   cholmod_free_dense(&c->X, &c->cm);
   cholmod_free_dense(&c->Y, &c->cm);
   cholmod_free_dense(&c->E, &c->cm);
+  free(c->swork);
+  free(c->pwork);
+  c->swork = c->pwork = NULL;
+  c->rounded = 0;
   c->factored = 0;
 }
 
@@ -449,6 +462,8 @@ int pp_chol_create(pp_chol **out) {
   return 0;
 }
 
+void pp_chol_set_single(pp_chol *c, int on) { c->single = on ? 1 : 0; }
+
 void pp_chol_keep_order(pp_chol *c, const char *name) {
   c->cm.nmethods = 1;
   c->cm.method[0].ordering = CHOLMOD_NATURAL;
@@ -536,6 +551,15 @@ int pp_chol_analyse(pp_chol *c, const pp_csr *a) {
   c->L = cholmod_analyze(&s, &c->cm);
   PP_TRY(rc, cholmod_result(c, "analyze"));
   if (!c->L) PP_FAIL(rc, PP_ERR_INTERNAL, "cholmod_analyze returned no factor");
+  if (c->single && c->L->is_super) {
+    PP_TRY(rc, pp_alloc_raw(pp_chol_single_work(c->L), sizeof *c->swork, (void **)&c->swork,
+                            "single-precision solve scratch"));
+    const int *perm = c->L->Perm;
+    int ident = 1;
+    for (int64_t k = 0; perm && k < c->n && ident; ++k) ident = perm[k] == k;
+    if (!ident)
+      PP_TRY(rc, pp_alloc_raw(n1, sizeof *c->pwork, (void **)&c->pwork, "permuted vector"));
+  }
 
   /* statistics of the chosen ordering */
   const int sel = c->cm.selected;
@@ -546,6 +570,7 @@ int pp_chol_analyse(pp_chol *c, const pp_csr *a) {
   c->st.nnz_factor = (int64_t)c->cm.lnz;
   c->st.flops_factor = c->cm.fl;
   c->st.supernodal = c->L->is_super ? 1 : 0;
+  c->st.single = c->swork != NULL;
   c->st.ordering = c->kept ? c->kept : ordering_name(ord);
   c->st.analyses++;
   c->st.t_analyse += now() - t0;
@@ -605,6 +630,7 @@ int pp_chol_factorise(pp_chol *c, const pp_csr *a) {
   PP_TRY(rc, same_pattern(c, a));
   if (!a->val) PP_FAIL(rc, PP_ERR_INTERNAL, "Cholesky factorisation of a pattern without values");
   c->factored = 0;
+  c->rounded = 0; /* CHOLMOD writes doubles again (a failure leaves a partial factor) */
   c->minor = -1;
 
   /* numeric factorisation in place of the previous one */
@@ -622,6 +648,10 @@ int pp_chol_factorise(pp_chol *c, const pp_csr *a) {
             (long long)c->minor, (long long)k, (long long)c->n);
   }
   PP_TRY(rc, cholmod_result(c, "factorize"));
+  if (c->swork) {
+    pp_chol_single_round(c->L);
+    c->rounded = 1;
+  }
   c->factored = 1;
   c->st.factorisations++;
   c->st.t_factorise += now() - t0;
@@ -641,6 +671,18 @@ int pp_chol_solve(pp_chol *c, const double *b, double *x) {
   if (!c->factored) PP_FAIL(rc, PP_ERR_INTERNAL, "Cholesky solve without a valid factor");
   if (b == x) PP_FAIL(rc, PP_ERR_INTERNAL, "Cholesky solve: b and x alias");
   if (c->n == 0) goto done;
+  if (c->rounded) {
+    const int *perm = c->L->Perm;
+    if (c->pwork) {
+      for (int64_t k = 0; k < c->n; ++k) c->pwork[k] = b[perm[k]];
+      pp_chol_single_solve(c->L, c->pwork, c->swork);
+      for (int64_t k = 0; k < c->n; ++k) x[perm[k]] = c->pwork[k];
+    } else {
+      memcpy(x, b, (size_t)c->n * sizeof *x);
+      pp_chol_single_solve(c->L, x, c->swork);
+    }
+    goto done;
+  }
   cholmod_dense B = wrap_dense(b, c->n);
   cholmod_begin(c);
   /* X, Y, E are allocated on the first call and reused while their sizes hold */

@@ -437,7 +437,7 @@ int pp_newton_create(const pp_newton_problem *prob, const uint8_t *prescribed,
   pp_newton *nw = calloc(1, sizeof *nw);
   PP_CHECK(nw != NULL, PP_ERR_NOMEM, "out of memory for the Newton solver");
   nw->prob = *prob;
-  nw->opts = (pp_newton_opts){1e-8, 0.0, 20, 1, 40, 0, 0};
+  nw->opts = (pp_newton_opts){1e-8, 0.0, 20, 1, 40, 0, 0, 0};
   if (opts) nw->opts = *opts;
   nw->dim = prob->dim;
   nw->n = prob->n;
@@ -466,6 +466,7 @@ int pp_newton_create(const pp_newton_problem *prob, const uint8_t *prescribed,
     PP_TRY(rc, build_pattern(nw));
     PP_TRY(rc, pp_chol_create(&nw->chol));
     pp_chol_keep_order(nw->chol, nw->order_name);
+    pp_chol_set_single(nw->chol, nw->opts.single_factor);
     PP_TRY(rc, pp_chol_analyse(nw->chol, &nw->K));
   }
   *out = nw;
@@ -684,7 +685,11 @@ static int factorise(pp_newton *nw) {
 static double cost_factorise(const pp_chol_stats *cs) {
   return cs->flops_factor / PP_CHOL_FACTOR_RATE;
 }
-static double cost_direct(const pp_chol_stats *cs) { return 4.0 * (double)cs->nnz_factor; }
+static double cost_direct(const pp_chol_stats *cs) {
+  /* a float factor streams half the bytes: its solves took 0.63 of the double's time on the
+   * 3D bar (pp_cholesky_single.c) */
+  return (cs->single ? 0.63 : 1.0) * 4.0 * (double)cs->nnz_factor;
+}
 static double cost_pcg_iteration(const pp_chol_stats *cs) {
   /* one preconditioner solve, one product with the upper triangle (both halves), vectors */
   return cost_direct(cs) + 4.0 * (double)cs->nnz_matrix + 12.0 * (double)cs->n;

@@ -318,6 +318,9 @@ int pp_scene_read_time_output(pp_scene_ctx *c, const pp_sect *root) {
   PP_CALL(pp_scene_read_int(&ss, "max_cuts", false, &s->solver.max_cuts));
   PP_CALL(pp_scene_read_bool(&ss, "reuse_factor", false, &s->solver.reuse_factor));
   PP_CALL(pp_scene_read_int(&ss, "pcg_max_iterations", false, &s->solver.pcg_max_iterations));
+  int fprec = 0; /* single, double */
+  PP_CALL(pp_scene_read_enum(&ss, "factor_precision", false, &fprec));
+  s->solver.factor_single = fprec == 0;
 
   /* output.times: a list (or one value), each in (0, end] (a relative 1e-12 of slack for
    * "6 hr" against 21600 s), strictly increasing, at most PP_MAX_TIMES */

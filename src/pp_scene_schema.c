@@ -255,6 +255,12 @@ static const pp_key_def keys[] = {
      .meaning = "after bonds break, try CG preconditioned by the old factorisation first"},
     {.path = "solver.pcg_max_iterations", .kind = PP_K_INT, .lo_kind = '[', .lo = 1, DEF(40),
      .def = "40", .meaning = "CG iterations before refactorising"},
+    {.path = "solver.factor_precision", .kind = PP_K_ENUM, .choices = "single,double",
+     .def = "single",
+     .meaning = "the mechanics tangent's factorisation, kept in single or double precision (a "
+                "supernodal one; single streams half the bytes per solve and solves to about "
+                "1e-7 times the condition number: CG's preconditioner and inexact Newton "
+                "steps, whose residual stays in double)"},
 
     {.path = "output", .kind = PP_K_MAP, .def = "-", .meaning = "what is written"},
     {.path = "output.times", .kind = PP_K_LIST, D_TIME, .def = "[time.end]",

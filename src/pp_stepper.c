@@ -795,7 +795,9 @@ typedef struct {
 
 /* What a checkpoint belongs to: the version, the model's sizes and a hash of the resolved
  * scene without what may change on a restart (the file's path, the output folder, pictures,
- * checkpoint settings, time.end and output.times: a restart may extend a run). */
+ * checkpoint settings, time.end and output.times: a restart may extend a run; and
+ * solver.factor_precision, which moves the answer within the solver's tolerance only: its
+ * entry is cut from the text hashed, so checkpoints written before the key existed match). */
 static int fingerprint(const run *r, char *buf, size_t len) {
   pp_scene *c = malloc(sizeof *c);
   PP_CHECK(c != NULL, PP_ERR_NOMEM, "out of memory");
@@ -810,6 +812,11 @@ static int fingerprint(const run *r, char *buf, size_t len) {
   char *json = pp_scene_to_json(c);
   free(c);
   PP_CHECK(json != NULL, PP_ERR_NOMEM, "out of memory");
+  char *fp = strstr(json, ",\"factor_precision\":\"");
+  if (fp) {
+    const char *end = strchr(fp + 21, '"'); /* the closing quote of the value */
+    if (end) memmove(fp, end + 1, strlen(end + 1) + 1);
+  }
   uint64_t h = 14695981039346656037ull;
   for (const char *q = json; *q; ++q) h = (h ^ (unsigned char)*q) * 1099511628211ull;
   free(json);
@@ -1079,7 +1086,7 @@ static int setup(run *r) {
    * starts from the exact residual, this one's remainder included) */
   pp_newton_opts opts = {s->solver.tolerance, 1e-3 * force_scale(r), s->solver.max_iterations,
                          s->solver.reuse_factor, s->solver.pcg_max_iterations, r->fs != NULL,
-                         s->physics.fracture};
+                         s->physics.fracture, s->solver.factor_single};
   PP_CALL(pp_newton_create(&prob, r->presc, &opts, &r->nw));
   PP_CALL(setup_ties(r)); /* rigid regions: before any hold changes the tangent */
   int64_t pieces = 0, held = update_support(r, &pieces);

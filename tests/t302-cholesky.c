@@ -705,6 +705,74 @@ static void case_kept_order(void) {
   pp_csr_free(&a);
 }
 
+/* A factor held in single precision (pp_chol_set_single): its solves against dense LAPACK
+ * in double, as a direct solve and as CG's preconditioner (fresh, stale, refactorised), in
+ * CHOLMOD's own order (a permutation) and in a kept order (none).  Tolerances: a float
+ * Cholesky factor solves to about n_eff · 6e-8 · cond; the condition bound here is below 50,
+ * so 1e-4 is loose enough never to be rounding's and tight enough to catch any entry read
+ * from the wrong place (an O(1) error).  That the error exceeds 1e-12 shows the rounded
+ * factor was really used (a double solve is at 1e-15). */
+static void case_single(void) {
+  double gersh = 0;
+  pp_csr a = grid_matrix(13, 13, 13, 1.0, 60, &gersh);
+  const int64_t n = a.nrows;
+  CHECK(gersh < 50, "condition bound %g", gersh);
+  for (int kept = 0; kept < 2; ++kept) {
+    pp_chol *c = NULL, *cd = NULL;
+    CHECK(pp_chol_create(&c) == 0 && pp_chol_create(&cd) == 0, "create");
+    if (kept) pp_chol_keep_order(c, "natural"), pp_chol_keep_order(cd, "natural");
+    pp_chol_set_single(c, 1);
+    CHECK(pp_chol_analyse(c, &a) == 0 && pp_chol_factorise(c, &a) == 0, "single: %s",
+          pp_error_message());
+    CHECK(pp_chol_analyse(cd, &a) == 0 && pp_chol_factorise(cd, &a) == 0, "double: %s",
+          pp_error_message());
+    CHECK(pp_chol_get_stats(c).supernodal == 1, "the grid should be supernodal");
+    double *b = random_vec(n), *x = calloc((size_t)n, 8), *xd = malloc((size_t)n * 8),
+           *x2 = calloc((size_t)n, 8);
+    CHECK_EQ(dense_solve(&a, b, xd), 0);
+    CHECK(pp_chol_solve(c, b, x) == 0, "single solve: %s", pp_error_message());
+    const double e = max_rel_diff(n, x, xd);
+    printf("single-precision factor (%s order): solve vs dpotrs %.3g\n",
+           kept ? "kept" : "CHOLMOD's", e);
+    CHECK(e <= 1e-4 && e > 1e-12, "single solve vs dense: %g", e);
+    /* PCG on the matrix itself: the float factor is a near-exact preconditioner */
+    int it = -1, itd = -1;
+    double rel = -1;
+    memset(x, 0, (size_t)n * 8);
+    CHECK(pp_chol_pcg(c, &a, b, x, 1e-12, 50, &it, &rel) == 0, "pcg: %s", pp_error_message());
+    printf("  PCG to 1e-12 on the fresh float factor: %d iterations\n", it);
+    CHECK(it >= 1 && it <= 4, "PCG took %d iterations", it);
+    CHECK(relres_ref(&a, b, x) <= 1.01e-12, "independent residual %g", relres_ref(&a, b, x));
+    /* stale: a perturbed matrix, float factor against double factor */
+    pp_csr a2 = csr_copy(&a);
+    perturb(&a2, 20, 20);
+    memset(x, 0, (size_t)n * 8);
+    memset(x2, 0, (size_t)n * 8);
+    CHECK(pp_chol_pcg(c, &a2, b, x, 1e-12, 100, &it, &rel) == 0, "stale: %s",
+          pp_error_message());
+    CHECK(pp_chol_pcg(cd, &a2, b, x2, 1e-12, 100, &itd, &rel) == 0, "stale double: %s",
+          pp_error_message());
+    printf("  stale PCG: %d iterations with the float factor, %d with the double\n", it, itd);
+    CHECK(it <= itd + 2, "stale PCG %d iterations against %d", it, itd);
+    CHECK(relres_ref(&a2, b, x) <= 1.01e-12, "stale residual %g", relres_ref(&a2, b, x));
+    /* refactorised on the new values: CHOLMOD writes every value afresh over the floats */
+    CHECK(pp_chol_factorise(c, &a2) == 0, "refactorise: %s", pp_error_message());
+    CHECK_EQ(dense_solve(&a2, b, xd), 0);
+    CHECK(pp_chol_solve(c, b, x) == 0, "solve after refactorising");
+    const double e2 = max_rel_diff(n, x, xd);
+    CHECK(e2 <= 1e-4 && e2 > 1e-12, "after refactorising: %g", e2);
+    /* one thread or two: the solve is serial, the product blocked; bitwise the same */
+    double *y1 = malloc((size_t)n * 8), *y2 = malloc((size_t)n * 8), r1 = 0;
+    pcg_both_threads(c, &a, b, y1, y2, &r1, "PCG on the float factor");
+    free(y1), free(y2);
+    pp_csr_free(&a2);
+    free(b), free(x), free(xd), free(x2);
+    pp_chol_destroy(&c);
+    pp_chol_destroy(&cd);
+  }
+  pp_csr_free(&a);
+}
+
 int main(void) {
   case_solve_and_reuse();
   case_kept_order();
@@ -712,5 +780,6 @@ int main(void) {
   case_simplicial();
   case_symv();
   case_symv_groups();
+  case_single();
   return check_status("t302-cholesky");
 }

@@ -94,7 +94,7 @@ static pp_newton *solver(prob *q, const double *u, int reuse, int refresh) {
   static const uint8_t free_[N];
   g_u = u;
   pp_newton_problem pr = {q, 1, N, &q->pat, residual, NULL, tangent_row};
-  pp_newton_opts o = {1e-10, 0, 60, reuse, 40, refresh, 0};
+  pp_newton_opts o = {1e-10, 0, 60, reuse, 40, refresh, 0, 0};
   pp_newton *nw = NULL;
   CHECK(pp_newton_create(&pr, free_, &o, &nw) == 0, "create: %s", pp_error_message());
   return nw;

@@ -79,7 +79,7 @@ static result bar(int dim, int nw) {
         presc[(size_t)i * dim + 2] = 1;
   }
   pp_newton_problem prob = {&c, dim, p->n, &c.pat, residual, prepare, trow};
-  pp_newton_opts o = {1e-10, 0, 10, 0, 40, 0, 0};
+  pp_newton_opts o = {1e-10, 0, 10, 0, 40, 0, 0, 0};
   CHECK(pp_newton_create(&prob, presc, &o, &nwt) == 0, "newton");
   if (!nwt) goto done2;
   int rc = pp_newton_solve(nwt, u, 1e-9);

@@ -216,7 +216,7 @@ static result plate(int dim, int nw) {
   }
 
   pp_newton_problem prob = {&c, dim, p->n, &c.pat, residual, prepare, trow};
-  pp_newton_opts o = {1e-10, 0, 10, 0, 40, 0, 0};
+  pp_newton_opts o = {1e-10, 0, 10, 0, 40, 0, 0, 0};
   CHECK(pp_newton_create(&prob, presc, &o, &nwt) == 0, "newton");
   if (!nwt) goto done2;
   for (int k = 0; k < NCASE; ++k) { /* same matrix for both loads: one factorisation */

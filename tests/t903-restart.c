@@ -11,7 +11,8 @@
  *     fields_*.vtu file byte for byte, and history.csv byte for byte except the wall_s
  *     column (the clock).  The lost rows must not appear twice.
  *  3. Run C gets SIGTERM mid-way: it must finish its step, write a checkpoint, say so in
- *     one line and exit with 128 + 15; `--restart` then completes it.  That checkpoint is not a
+ *     one line and exit with 128 + 15; `--restart` then completes it, with
+ *     `solver.factor_precision=double` (a restart may change it).  That checkpoint is not a
  *     sync point, so the result is compared with A to the solver tolerance only: the same
  *     steps (history rows numbered 1..300 once each), final damage equal to 1e-3 absolute
  *     (a bond whose stretch sits at the limit within the tolerance may break one step
@@ -218,7 +219,10 @@ int main(int argc, char **argv) {
   struct stat sb;
   CHECK(stat(path2, &sb) == 0, "no checkpoint after SIGTERM");
   printf("run C stopped by SIGTERM after %d steps\n", lines_of(path) - 1);
-  const char *ec2[] = {"--restart", C, "--quiet", NULL};
+  /* ... with the other factor precision, which a restart may change (the answer moves
+   * within the solver tolerance only: the comparisons below hold) */
+  const char *ec2[] = {"--restart", C, "--quiet", "--set", "solver.factor_precision=double",
+                       NULL};
   CHECK_EQ(run_to_end(ec2, err), 0);
   CHECK(steps_once(C, 300), "history of C does not number its steps 1..300 once");
   double va[64], vc[64];

@@ -46,6 +46,8 @@ typedef struct {
   int64_t nnz_factor;   /**< nonzeros of L */
   double flops_factor;  /**< floating-point operations of one numeric factorisation */
   int supernodal;       /**< 1 if CHOLMOD chose the supernodal method */
+  int single;           /**< 1 if the factor is held in single precision (pp_chol_set_single
+                             on a supernodal factor) */
   const char *ordering; /**< "amd", "metis", "nesdis", "natural", ... */
   int64_t grouped_rows; /**< rows the symmetric product takes three at a time (a 3D
                              point's unknowns sharing their columns) */
@@ -93,6 +95,15 @@ int pp_chol_fill_order(const pp_csr *a, pp_idx *perm, const char **name);
  * @param[in] name  the ordering to report in the statistics
  */
 void pp_chol_keep_order(pp_chol *c, const char *name);
+
+/**
+ * Hold supernodal factors in single precision (call before pp_chol_analyse; simplicial
+ * factors stay double).  Each factorisation is rounded to float in place, and solves then
+ * stream half the bytes, in periporo's own supernodal solve (one thread, sums in double).
+ * A solve is then exact to about 1e-7 × cond(A) instead of 1e-16 × cond(A): for a
+ * preconditioner, or for Newton steps whose residual is computed in double.
+ */
+void pp_chol_set_single(pp_chol *c, int on);
 
 /**
  * Numeric factorisation of `a` (same pattern as analysed).

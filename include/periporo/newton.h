@@ -89,6 +89,8 @@ typedef struct {
                        beyond a solve's second have cost a factorisation (a solve starts with
                        the last tangent: modified Newton) (default 0) */
   int hold_mechanisms; /**< hold a point whose pivot is not positive and factorise again (0) */
+  int single_factor;   /**< hold the tangent's factor in single precision (pp_chol_set_single):
+                            CG's preconditioner and inexact Newton steps (0) */
 } pp_newton_opts;
 
 typedef struct {
