@@ -9,6 +9,7 @@
 //   cholmod/analyse    ordering + symbolic analysis (counters: nnz_factor, flops_factor)
 //   cholmod/factorise  numeric factorisation          (GFlop/s = flops_factor / time)
 //   cholmod/solve      one forward/back solve          (solves/s)
+//   cholmod/solve_single  the same with the factor rounded to float (pp_chol_set_single)
 //   cholmod/pcg_stale  PCG on a perturbed matrix (1 % of couplings zeroed) with the stale
 //                      factor to 1e-10                 (iterations per call)
 //   symv/upper         y = A x on the upper triangle   (nonzeros/s)
@@ -128,10 +129,15 @@ void BM_factorise(benchmark::State &state) {
   pp_chol_destroy(&c);
 }
 
-void BM_solve(benchmark::State &state) {
+void solve_case(benchmark::State &state, bool single) {
   const pp_csr &a = wide_stencil();
   pp_chol *c = nullptr;
-  if (pp_chol_create(&c) || pp_chol_analyse(c, &a) || pp_chol_factorise(c, &a)) {
+  if (pp_chol_create(&c)) {
+    state.SkipWithError(pp_error_message());
+    return;
+  }
+  pp_chol_set_single(c, single ? 1 : 0);
+  if (pp_chol_analyse(c, &a) || pp_chol_factorise(c, &a)) {
     state.SkipWithError(pp_error_message());
     pp_chol_destroy(&c);
     return;
@@ -148,6 +154,9 @@ void BM_solve(benchmark::State &state) {
   state.counters["solves/s"] = benchmark::Counter(1.0, benchmark::Counter::kIsIterationInvariantRate);
   pp_chol_destroy(&c);
 }
+
+void BM_solve(benchmark::State &state) { solve_case(state, false); }
+void BM_solve_single(benchmark::State &state) { solve_case(state, true); }
 
 void BM_pcg_stale(benchmark::State &state) {
   const pp_csr &a = wide_stencil();
@@ -208,5 +217,6 @@ void BM_symv(benchmark::State &state) {
 BENCHMARK(BM_analyse)->Name("cholmod/analyse")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_factorise)->Name("cholmod/factorise")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_solve)->Name("cholmod/solve")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_solve_single)->Name("cholmod/solve_single")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_pcg_stale)->Name("cholmod/pcg_stale")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_symv)->Name("symv/upper")->Unit(benchmark::kMicrosecond)->UseRealTime();
