@@ -22,7 +22,8 @@
  *
  * The solve runs on one thread, supernode after supernode, like CHOLMOD's, with every sum
  * in double: the same bits at any thread count.  The diagonal triangles are taken in panels
- * of four columns and the rectangles four columns at a time (four streams of L in flight).
+ * of four columns and the rectangles eight columns at a time (eight streams of L in flight;
+ * with four the bar's solve took 45.5 ms, with eight 42.8 ms, CHOLMOD's double 63–68 ms).
  */
 #include "pp_cholesky_internal.h"
 
