@@ -812,9 +812,10 @@ static int fingerprint(const run *r, char *buf, size_t len) {
   char *json = pp_scene_to_json(c);
   free(c);
   PP_CHECK(json != NULL, PP_ERR_NOMEM, "out of memory");
-  char *fp = strstr(json, ",\"factor_precision\":\"");
+  static const char fkey[] = ",\"factor_precision\":\"";
+  char *fp = strstr(json, fkey);
   if (fp) {
-    const char *end = strchr(fp + 21, '"'); /* the closing quote of the value */
+    const char *end = strchr(fp + sizeof fkey - 1, '"'); /* the closing quote of the value */
     if (end) memmove(fp, end + 1, strlen(end + 1) + 1);
   }
   uint64_t h = 14695981039346656037ull;
