@@ -70,8 +70,8 @@ struct pp_chol {
   cholmod_factor *L;   /* symbolic + numeric factor of the analysed pattern, or NULL */
   cholmod_dense *X, *Y, *E; /* cholmod_solve2 solution and workspace, reused */
   int single;          /* pp_chol_set_single: round supernodal factors to float */
-  int rounded;         /* L->x holds the rounded factor (pp_cholesky_single.c) */
-  double *swork;       /* its solve's scratch */
+  double *swork;       /* its solve's scratch, allocated when the analysed factor is
+                          supernodal and single: then a valid factor is a rounded one */
   double *pwork;       /* n: the permuted vector for it, when L->Perm is not the identity */
   int factored;        /* 1 when L holds a valid numeric factor */
   int64_t minor;       /* row (caller's order) of the last non-positive pivot, or -1 */
@@ -193,7 +193,6 @@ static void free_factor(pp_chol *c) {
   free(c->swork);
   free(c->pwork);
   c->swork = c->pwork = NULL;
-  c->rounded = 0;
   c->factored = 0;
 }
 
@@ -630,7 +629,6 @@ int pp_chol_factorise(pp_chol *c, const pp_csr *a) {
   PP_TRY(rc, same_pattern(c, a));
   if (!a->val) PP_FAIL(rc, PP_ERR_INTERNAL, "Cholesky factorisation of a pattern without values");
   c->factored = 0;
-  c->rounded = 0; /* CHOLMOD writes doubles again (a failure leaves a partial factor) */
   c->minor = -1;
 
   /* numeric factorisation in place of the previous one */
@@ -648,10 +646,7 @@ int pp_chol_factorise(pp_chol *c, const pp_csr *a) {
             (long long)c->minor, (long long)k, (long long)c->n);
   }
   PP_TRY(rc, cholmod_result(c, "factorize"));
-  if (c->swork) {
-    pp_chol_single_round(c->L);
-    c->rounded = 1;
-  }
+  if (c->swork) pp_chol_single_round(c->L);
   c->factored = 1;
   c->st.factorisations++;
   c->st.t_factorise += now() - t0;
@@ -671,7 +666,7 @@ int pp_chol_solve(pp_chol *c, const double *b, double *x) {
   if (!c->factored) PP_FAIL(rc, PP_ERR_INTERNAL, "Cholesky solve without a valid factor");
   if (b == x) PP_FAIL(rc, PP_ERR_INTERNAL, "Cholesky solve: b and x alias");
   if (c->n == 0) goto done;
-  if (c->rounded) {
+  if (c->swork) { /* factored, so rounded */
     const int *perm = c->L->Perm;
     if (c->pwork) {
       for (int64_t k = 0; k < c->n; ++k) c->pwork[k] = b[perm[k]];
