@@ -221,6 +221,9 @@ int pp_flowstep_create(const pp_scene *s, const pp_points *p, const pp_bonds *b,
     for (int64_t r = 0; r < nd; ++r) f->diag_at[r] = f->A.ptr[r]; /* diagonal first */
     local_rates(f);
     PP_TRY(rc, pp_chol_create(&f->chol));
+    /* the Picard factor only preconditions GMRES and CG (or gives a Picard update that the
+     * next residual, in double, corrects): like the mechanics' factor, it may be float */
+    pp_chol_set_single(f->chol, s->solver.factor_single);
     PP_TRY(rc, pp_chol_analyse(f->chol, &f->J));
   }
   *out = f;

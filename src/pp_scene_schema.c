@@ -257,10 +257,10 @@ static const pp_key_def keys[] = {
      .def = "40", .meaning = "CG iterations before refactorising"},
     {.path = "solver.factor_precision", .kind = PP_K_ENUM, .choices = "single,double",
      .def = "single",
-     .meaning = "the mechanics tangent's factorisation, kept in single or double precision (a "
-                "supernodal one; single streams half the bytes per solve and solves to about "
-                "1e-7 times the condition number: CG's preconditioner and inexact Newton "
-                "steps, whose residual stays in double)"},
+     .meaning = "the factorisations of the mechanics tangent and of the flow stage's matrix, "
+                "kept in single or double precision (supernodal ones; single streams half the "
+                "bytes per solve and solves to about 1e-7 times the condition number: "
+                "preconditioners and inexact Newton steps, whose residual stays in double)"},
 
     {.path = "output", .kind = PP_K_MAP, .def = "-", .meaning = "what is written"},
     {.path = "output.times", .kind = PP_K_LIST, D_TIME, .def = "[time.end]",

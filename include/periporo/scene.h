@@ -193,7 +193,7 @@ typedef struct pp_scene {
     int max_cuts;           /**< step halvings, default 10 */
     bool reuse_factor;      /**< CG on the stale factor after breakage, default true */
     int pcg_max_iterations; /**< CG iterations before refactorising, default 40 */
-    bool factor_single;     /**< the mechanics factor in single precision, default true */
+    bool factor_single;     /**< the mechanics and flow factors in single precision, default true */
   } solver;
 
   struct {
