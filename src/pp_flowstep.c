@@ -51,12 +51,11 @@ struct pp_flowstep {
   double krylov_extra; /* what the Krylov iterations since the last factorisation cost beyond
                           those on the fresh factor, in solve-rate flops (see cost_factorise) */
   int fresh_iters;     /* GMRES iterations of the first solve on the current factor (-1: none yet) */
-  /* Newton–Krylov (solver.flow: newton): GMRES on the full Jacobian, applied by differences
-   * of the residual, right-preconditioned by the Picard matrix's factor; scratch made once */
+  /* Newton–Krylov (solver.flow: newton): GMRES on the full Jacobian, applied analytically
+   * (jacobian_apply), right-preconditioned by the Picard matrix's factor; scratch made once */
   int newton;
-  const double *cur_u, *cur_zeta;
-  const uint8_t *cur_state;
-  double *kv, *kz, *kp, *kr0, *kr1; /* (KRYLOV_M+1) × ndof, KRYLOV_M × ndof, n, ndof, ndof */
+  double *kv, *kz;              /* (KRYLOV_M+1) × ndof, KRYLOV_M × ndof */
+  double *kdkr, *ksd, *kzp, *kdq; /* per point: dk_r/dp, storage derivative, z, (∂Q/∂p) z */
   pp_flowstep_stats st;
 };
 
@@ -77,9 +76,10 @@ void pp_flowstep_destroy(pp_flowstep **pf) {
   free(f->diag_at);
   free(f->kv);
   free(f->kz);
-  free(f->kp);
-  free(f->kr0);
-  free(f->kr1);
+  free(f->kdkr);
+  free(f->ksd);
+  free(f->kzp);
+  free(f->kdq);
   free(f->hdof);
   pp_chol_destroy(&f->chol);
   free(f);
@@ -196,9 +196,10 @@ int pp_flowstep_create(const pp_scene *s, const pp_points *p, const pp_bonds *b,
     const size_t nb = (size_t)nd + 1;
     PP_TRY(rc, pp_alloc(nb * (KRYLOV_M + 1), sizeof(double), (void **)&f->kv, "Krylov basis"));
     PP_TRY(rc, pp_alloc(nb * KRYLOV_M, sizeof(double), (void **)&f->kz, "Krylov basis"));
-    PP_TRY(rc, pp_alloc(n, sizeof(double), (void **)&f->kp, "Krylov scratch"));
-    PP_TRY(rc, pp_alloc(nb, sizeof(double), (void **)&f->kr0, "Krylov scratch"));
-    PP_TRY(rc, pp_alloc(nb, sizeof(double), (void **)&f->kr1, "Krylov scratch"));
+    PP_TRY(rc, pp_alloc(n, sizeof(double), (void **)&f->kdkr, "Krylov scratch"));
+    PP_TRY(rc, pp_alloc(n, sizeof(double), (void **)&f->ksd, "Krylov scratch"));
+    PP_TRY(rc, pp_alloc(n, sizeof(double), (void **)&f->kzp, "Krylov scratch"));
+    PP_TRY(rc, pp_alloc(n, sizeof(double), (void **)&f->kdq, "Krylov scratch"));
   }
   for (pp_idx i = 0; i < p->n; ++i) {
     if (!porous(f, i)) continue;
@@ -311,17 +312,72 @@ static double residual_into(pp_flowstep *f, double *R) {
 
 static double residual(pp_flowstep *f) { return residual_into(f, f->R); }
 
-/* The residual at pr + ε v (free, not held DOFs), into out; pr is restored. */
-static void residual_at(pp_flowstep *f, const double *v, double eps, double *out) {
-  memcpy(f->kp, f->pr, (size_t)f->n * sizeof(double));
+/* The pieces of J at the current p that the Krylov iterations share: dk_r/dp per point and
+ * the storage derivative V (φ S_r'(p) + φ S_r,n / K_w + L).  Transcendental functions once
+ * per Newton iteration, none per Krylov iteration. */
+static void jacobian_prepare(pp_flowstep *f) {
+  const pp_points *p = f->p;
+  const pp_idx n = f->n;
+  pp_flow_dkr(f->flow, f->pr, f->kdkr);
+#pragma omp parallel for default(none) shared(f, p, n) schedule(static)
+  for (pp_idx i = 0; i < n; ++i)
+    f->ksd[i] = f->dof[i] >= 0 ? p->vol[i] * (f->phi * pp_fluid_dsaturation(&f->ret, f->pr[i]) +
+                                               f->phi * f->Srn[i] / f->Kw + Lterm(f, i))
+                               : 0.0;
+}
+
+/* w = J z over the free DOFs, J = ∂R/∂p of residual_into at the current p (conductances
+ * updated there): held rows give 0 and held or fixed points are not varied, as the
+ * residual does not vary them. */
+static void jacobian_apply(pp_flowstep *f, const double *z, double *w) {
+  const pp_points *p = f->p;
+  const pp_idx n = f->n;
+  for (pp_idx i = 0; i < n; ++i) {
+    const int32_t r = f->dof[i];
+    f->kzp[i] = r >= 0 && !f->held[i] ? z[r] : 0.0;
+  }
+  pp_flow_rate_jvp(f->flow, f->pr, f->kdkr, f->kzp, f->kdq);
+#pragma omp parallel for default(none) shared(f, p, n, w) schedule(static)
+  for (pp_idx i = 0; i < n; ++i) {
+    const int32_t r = f->dof[i];
+    if (r < 0) continue;
+    w[r] = f->held[i] ? 0.0 : f->ksd[i] * f->kzp[i] - f->dt * p->vol[i] * f->kdq[i];
+  }
+}
+
+int pp_flowstep_jacobian(pp_flowstep *f, const double *u, const uint8_t *state,
+                         const double *zeta, const double *z, double *w, double eps) {
+  PP_CHECK(f->newton, PP_ERR_INPUT, "the flow stage's Jacobian needs solver.flow: newton");
+  pp_flow_update_conductivity(f->flow, f->pr, u, state, zeta, f->zeta_fr);
+  if (!(eps > 0)) {
+    jacobian_prepare(f);
+    jacobian_apply(f, z, w);
+    return 0;
+  }
+  /* forward differences of the residual: R(p + ε z) − R(p), over ε */
+  const size_t nb = (size_t)f->n * sizeof(double), rb = ((size_t)f->ndof + 1) * sizeof(double);
+  double *p0 = malloc(nb), *r0 = malloc(rb), *r1 = malloc(rb);
+  if (!p0 || !r0 || !r1) {
+    free(p0), free(r0), free(r1);
+    return pp_error_set(PP_ERR_NOMEM, __FILE__, __LINE__, __func__, "out of memory");
+  }
+  memcpy(p0, f->pr, nb);
+  pp_flow_rate(f->flow, f->pr, f->Q);
+  residual_into(f, r0);
   for (pp_idx i = 0; i < f->n; ++i) {
     const int32_t r = f->dof[i];
-    if (r >= 0 && !f->held[i]) f->pr[i] += eps * v[r];
+    if (r >= 0 && !f->held[i]) f->pr[i] += eps * z[r];
   }
-  pp_flow_update_conductivity(f->flow, f->pr, f->cur_u, f->cur_state, f->cur_zeta, f->zeta_fr);
+  pp_flow_update_conductivity(f->flow, f->pr, u, state, zeta, f->zeta_fr);
   pp_flow_rate(f->flow, f->pr, f->Q);
-  residual_into(f, out);
-  memcpy(f->pr, f->kp, (size_t)f->n * sizeof(double));
+  residual_into(f, r1);
+  for (int64_t r = 0; r < f->ndof; ++r) w[r] = (r1[r] - r0[r]) / eps;
+  memcpy(f->pr, p0, nb); /* and the state at p again */
+  pp_flow_update_conductivity(f->flow, f->pr, u, state, zeta, f->zeta_fr);
+  pp_flow_rate(f->flow, f->pr, f->Q);
+  residual_into(f, r0);
+  free(p0), free(r0), free(r1);
+  return 0;
 }
 
 static double dot(const double *a, const double *b, int64_t n) {
@@ -331,16 +387,15 @@ static double dot(const double *a, const double *b, int64_t n) {
 }
 
 /*
- * Newton step by GMRES: J δ = −R0 with J v ≈ [R(p + ε v) − R0] / ε, right-preconditioned by
- * the Picard matrix's factor (M⁻¹ = CHOLMOD solve).  On entry f->R holds −R0 and f->kr0 R0.
+ * Newton step by GMRES: J δ = −R0 with J applied analytically (jacobian_apply), right-
+ * preconditioned by the Picard matrix's factor (M⁻¹ = a solve with it).  On entry f->R holds
+ * −R0 and the conductances are those at the current p.
  * Returns 0 and δ in f->dp when ‖J δ + R0‖ ≤ KRYLOV_RTOL ‖R0‖ within KRYLOV_M iterations.
  */
 static int gmres_step(pp_flowstep *f, int *iters) {
   const int64_t n = f->ndof;
   const int m = KRYLOV_M;
   double H[(KRYLOV_M + 1) * KRYLOV_M], cs[KRYLOV_M], sn[KRYLOV_M], g[KRYLOV_M + 1], y[KRYLOV_M];
-  double pmax = 0;
-  for (pp_idx i = 0; i < f->n; ++i) pmax = fmax(pmax, fabs(f->pr[i]));
   const double beta = sqrt(dot(f->R, f->R, n));
   *iters = 0;
   memset(f->dp, 0, (size_t)n * sizeof(double));
@@ -355,9 +410,7 @@ static int gmres_step(pp_flowstep *f, int *iters) {
     double zmax = 0;
     for (int64_t k = 0; k < n; ++k) zmax = fmax(zmax, fabs(zj[k]));
     if (!(zmax > 0)) break;
-    const double eps = 1e-7 * (1.0 + pmax) / zmax;
-    residual_at(f, zj, eps, f->kr1);
-    for (int64_t k = 0; k < n; ++k) w[k] = (f->kr1[k] - f->kr0[k]) / eps;
+    jacobian_apply(f, zj, w);
     for (int i = 0; i <= j; ++i) { /* modified Gram–Schmidt */
       const double *vi = f->kv + (size_t)i * n;
       const double h = dot(w, vi, n);
@@ -492,12 +545,11 @@ int pp_flowstep_solve(pp_flowstep *f, const double *theta, const double *u, cons
     matrix(f);
     int rc = -1, iters = 0;
     double rel = 0;
-    if (f->newton) memcpy(f->kr0, f->R, (size_t)f->ndof * sizeof(double));
     for (int64_t r = 0; r < f->ndof; ++r) f->R[r] = -f->R[r];
     if (f->newton) {
       /* a Picard matrix's factor preconditions GMRES on the full Jacobian: the one held
        * (stale) first, as Picard's CG does; refactorised when GMRES does not converge */
-      f->cur_u = u, f->cur_state = state, f->cur_zeta = zeta;
+      jacobian_prepare(f);
       for (int attempt = 0; attempt < 2 && rc != 0; ++attempt) {
         if (!f->have_factor || attempt == 1 || f->krylov_extra >= cost_factorise(f))
           PP_CALL(refactorise(f));

@@ -373,6 +373,72 @@ void pp_flow_rate(const pp_flow *f, const double *pr, double *Q) {
   }
 }
 
+void pp_flow_dkr(const pp_flow *f, const double *pr, double *dkr) {
+  const pp_points *p = f->p;
+  const pp_idx n = f->n;
+  const pp_retention *ret = &f->par.ret;
+#pragma omp parallel for default(none) shared(p, n, ret, pr, dkr) schedule(static)
+  for (pp_idx i = 0; i < n; ++i)
+    dkr[i] = porous(p, i) ? pp_fluid_drelative_conductivity(ret, pr[i]) : 0.0;
+}
+
+/*
+ * dQ_i = Σ_j [ĉ_ij (z_j − z_i) + dĉ_ij (Φ_j − Φ_i)] V_j β, where ĉ_ij = k_r,ij M_ij with
+ * k_r,ij = 2 k_i k_j / (k_i + k_j) and M_ij = geo × (k_w/(ρ_w g), or its maximum with
+ * ā²/(12 μ_w) on the cubic-law bonds: kh = max(a k_r,ij, b k_r,ij) = k_r,ij max(a, b)), so
+ * dĉ_ij = M_ij [2 k_j² dk_i z_i + 2 k_i² dk_j z_j] / (k_i + k_j)².  The same terms in the same
+ * order as pp_flow_rate, with the same gravity potential.
+ */
+void pp_flow_rate_jvp(const pp_flow *f, const double *pr, const double *dkr, const double *z,
+                      double *dQ) {
+  const pp_bonds *b = f->b;
+  const pp_points *p = f->p;
+  const pp_idx n = f->n;
+  const int dim = f->dim;
+  const double *chat = f->chat, *geo = f->geo, *kr = f->kr, *ap = f->aperture, *V = p->vol;
+  const uint8_t *fp = f->fracpt, *broken = f->broken;
+  const double kw_rg = f->par.conductivity / (f->par.water_density * f->par.gravity);
+  const double inv12mu = ap ? 1.0 / (12.0 * f->par.viscosity) : 0.0;
+  const double *X = p->x[0], *Y = p->x[1], *Z = dim == 3 ? p->x[2] : NULL;
+  const double rg0 = f->par.water_density * f->par.gravity_vec[0];
+  const double rg1 = f->par.water_density * f->par.gravity_vec[1];
+  const double rg2 = Z ? f->par.water_density * f->par.gravity_vec[2] : 0.0;
+  const int grav = rg0 != 0 || rg1 != 0 || rg2 != 0;
+#pragma omp parallel for default(none)                                                       \
+    shared(b, p, n, chat, geo, kr, ap, fp, broken, V, kw_rg, inv12mu, X, Y, Z, rg0, rg1, rg2, \
+           grav, pr, dkr, z, dQ) schedule(static)
+  for (pp_idx i = 0; i < n; ++i) {
+    if (!porous(p, i)) {
+      dQ[i] = 0.0;
+      continue;
+    }
+    double acc = 0;
+    const double pi = pr[i], zi = z[i], gi = dkr[i] * zi, ki = kr[i];
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      const pp_idx j = b->j[k];
+      if (!porous(p, j)) continue;
+      double term = chat[k] * (z[j] - zi);
+      const double gj = dkr[j] * z[j], kj = kr[j], ks = ki + kj;
+      if ((gi != 0 || gj != 0) && geo[k] != 0 && ks > 0) {
+        double dphi = pr[j] - pi;
+        if (grav) {
+          double gx = rg0 * (X[j] - X[i]) + rg1 * (Y[j] - Y[i]);
+          if (Z) gx += rg2 * (Z[j] - Z[i]);
+          dphi -= gx;
+        }
+        double mult = kw_rg;
+        if (ap && fp[i] && fp[j] && intact(broken, k)) {
+          const double abar = 0.5 * (ap[i] + ap[j]);
+          mult = fmax(kw_rg, abar * abar * inv12mu);
+        }
+        term += mult * geo[k] * 2.0 * (kj * kj * gi + ki * ki * gj) / (ks * ks) * dphi;
+      }
+      acc += term * V[j] * pp_bond_vfrac(b, k);
+    }
+    dQ[i] = acc;
+  }
+}
+
 /* m_f,i from its definition (the oracle does not trust f->mf). */
 static double mf_ref(const pp_flow *f, pp_idx i) {
   const pp_bonds *b = f->b;

@@ -26,6 +26,17 @@
  *     A is positive definite (dense Cholesky succeeds, xᵀAx > 0 for random x); with every
  *     porous point a DOF its rows sum to zero (1e-12 of the diagonal); a second call with
  *     other conductances keeps the pattern and refreshes the values.
+ * (g) Directional derivative: pp_flow_rate_jvp (the analytic (∂Q/∂p) z that the flow
+ *     stage's GMRES applies) equals central differences [Q(p + εz) − Q(p − εz)] / 2ε with the
+ *     conductances refreshed at p ± εz, on (a)'s field (gravity, fracture flow, broken
+ *     bonds, non-porous points, saturated points) with a tenth of the points at 20–80 Pa of
+ *     suction (k_r's regularised branch; the joint is at about 740 Pa) and z ∈ [−1, 1] kPa:
+ *     at ε = 1e-4 (perturbations of at most 0.1 Pa, none crossing a kink of k_r) to 1e-6 of
+ *     max |dQ| (measured 1.5e-8 in 2D, 2.6e-8 in 3D), and the difference must fall as ε², the
+ *     truncation error of central differences, not stay put as a wrong derivative's would:
+ *     at ε = 1e-3 at least 30 times larger (measured 100; at 1e-5 round-off sets in, 2e-9).
+ *     The k_r term must matter: without it the product differs by more than 1e-3 of
+ *     max |dQ| (measured 0.22–0.32).  1 and 2 threads give the same bits.
  * (f) Fracture flow: all bonds across a mid plane broken and the plane opened by w = 1e-4 m:
  *     the fracture points (ζ ≥ ζ_fr = 0.3, between the first layer's ζ ≈ 0.39 and the
  *     second's ≈ 0.2) are exactly the two layers beside the plane, a_f equals the mean of
@@ -145,6 +156,18 @@ static int chat_symmetric(const fixture *fx) {
   return 1;
 }
 
+/* (a)'s field: random suction, displacements of 1 µm (fracture widths), damage in [0, 1]
+ * around the threshold 0.5 (about half the points are fracture points), every 7th pair
+ * broken */
+static void random_state(const fixture *fx, double *p, double *u, double *zeta, uint8_t *st,
+                         unsigned long long *seed) {
+  const pp_idx n = fx->p->n;
+  random_pressure(fx, p, seed);
+  for (size_t k = 0; k < (size_t)n * fx->p->dim; ++k) u[k] = 1e-6 * urand(seed);
+  for (pp_idx i = 0; i < n; ++i) zeta[i] = 0.5 + 0.5 * urand(seed);
+  break_some(fx, st, 7);
+}
+
 /* ---------------------------------------------------------------- (a), (b) */
 static void oracle(int dim, int side, pp_partial_volume pv) {
   fixture fx;
@@ -161,12 +184,7 @@ static void oracle(int dim, int side, pp_partial_volume pv) {
   double *qr = calloc((size_t)n, sizeof *qr), *chat1 = malloc((size_t)nb * sizeof *chat1);
   double *kr1 = malloc((size_t)n * sizeof *kr1), *ap1 = malloc((size_t)n * sizeof *ap1);
   uint8_t *st = calloc((size_t)nb, 1);
-  /* random suction, displacements of 1 µm (fracture widths), damage in [0, 1] around the
-   * threshold 0.5 (about half the points are fracture points), every 7th pair broken */
-  random_pressure(&fx, p, &seed);
-  for (size_t k = 0; k < (size_t)n * dim; ++k) u[k] = 1e-6 * urand(&seed);
-  for (pp_idx i = 0; i < n; ++i) zeta[i] = 0.5 + 0.5 * urand(&seed);
-  break_some(&fx, st, 7);
+  random_state(&fx, p, u, zeta, st, &seed);
 
   /* the same update and rate at 1 and 2 threads: identical bits */
   set_threads(1);
@@ -599,6 +617,69 @@ static void errors(void) {
   teardown(&fx);
 }
 
+/* ---------------------------------------------------------------- (g) */
+static void jvp(int dim, int side, pp_partial_volume pv) {
+  fixture fx;
+  if (!setup(&fx, dim, side, pv, 1, 1.6 * H, 1)) {
+    teardown(&fx);
+    return;
+  }
+  const pp_idx n = fx.p->n;
+  const int64_t nb = fx.b->nbonds;
+  unsigned long long seed = 77 + dim;
+  double *p = calloc((size_t)n, sizeof *p), *u = calloc((size_t)n * dim, sizeof *u);
+  double *zeta = calloc((size_t)n, sizeof *zeta), *z = calloc((size_t)n, sizeof *z);
+  double *pq = calloc((size_t)n, sizeof *pq), *dkr = calloc((size_t)n, sizeof *dkr);
+  double *dq1 = calloc((size_t)n, sizeof *dq1), *dq2 = calloc((size_t)n, sizeof *dq2);
+  double *qp = calloc((size_t)n, sizeof *qp), *qm = calloc((size_t)n, sizeof *qm);
+  double *dq0 = calloc((size_t)n, sizeof *dq0), *zero = calloc((size_t)n, sizeof *zero);
+  uint8_t *st = calloc((size_t)nb, 1);
+  random_state(&fx, p, u, zeta, st, &seed);
+  int nlin = 0;
+  for (pp_idx i = 0; i < n; ++i)
+    if (i % 10 == 3 && p[i] < 0) p[i] = -(20.0 + 60.0 * fabs(urand(&seed))), ++nlin;
+  for (pp_idx i = 0; i < n; ++i) z[i] = (fx.p->flags[i] & PP_PT_POROUS) ? 1e3 * urand(&seed) : 0.0;
+  pp_flow_update_conductivity(fx.f, p, u, st, zeta, 0.5);
+  set_threads(1);
+  pp_flow_dkr(fx.f, p, dkr);
+  pp_flow_rate_jvp(fx.f, p, dkr, z, dq1);
+  set_threads(2);
+  pp_flow_dkr(fx.f, p, pq);
+  pp_flow_rate_jvp(fx.f, p, pq, z, dq2);
+  CHECK(memcmp(dkr, pq, (size_t)n * sizeof *dkr) == 0, "dk_r: 1 vs 2 threads");
+  CHECK(memcmp(dq1, dq2, (size_t)n * sizeof *dq1) == 0, "(dQ/dp) z: 1 vs 2 threads");
+  pp_flow_rate_jvp(fx.f, p, zero, z, dq0); /* the frozen-conductance part alone */
+
+  double errs[2] = {0, 0}, big = 0, krpart = 0;
+  for (int e = 0; e < 2; ++e) {
+    const double eps = e == 0 ? 1e-3 : 1e-4;
+    for (pp_idx i = 0; i < n; ++i) pq[i] = p[i] + eps * z[i];
+    pp_flow_update_conductivity(fx.f, pq, u, st, zeta, 0.5);
+    pp_flow_rate(fx.f, pq, qp);
+    for (pp_idx i = 0; i < n; ++i) pq[i] = p[i] - eps * z[i];
+    pp_flow_update_conductivity(fx.f, pq, u, st, zeta, 0.5);
+    pp_flow_rate(fx.f, pq, qm);
+    for (pp_idx i = 0; i < n; ++i) {
+      const double fd = (qp[i] - qm[i]) / (2 * eps);
+      big = fmax(big, fabs(fd));
+      errs[e] = fmax(errs[e], fabs(dq1[i] - fd));
+      krpart = fmax(krpart, fabs(dq1[i] - dq0[i]));
+    }
+  }
+  printf("%dD (dQ/dp) z against central differences: %.2g and %.2g of max |dQ| at eps = 1e-3 "
+         "and 1e-4 (%d points on k_r's linear branch; the k_r term %.2g of it)\n",
+         dim, errs[0] / big, errs[1] / big, nlin, krpart / big);
+  CHECK(big > 0 && nlin > 0, "nothing to compare");
+  CHECK(errs[1] <= 1e-6 * big, "%dD jvp vs differences: %g of %g", dim, errs[1], big);
+  CHECK(errs[0] >= 30 * errs[1], "%dD the difference does not fall as eps^2 (%g, %g): the "
+        "product is not the derivative", dim, errs[0], errs[1]);
+  CHECK(krpart > 1e-3 * big, "%dD the k_r term is negligible (%g of %g): not tested", dim, krpart,
+        big);
+  free(p), free(u), free(zeta), free(z), free(pq), free(dkr), free(dq1), free(dq2), free(qp);
+  free(qm), free(dq0), free(zero), free(st);
+  teardown(&fx);
+}
+
 int main(void) {
 #ifdef _OPENMP
   const int threads = omp_get_max_threads();
@@ -614,6 +695,8 @@ int main(void) {
   matrix(3, 7, 0);
   fracture(2, 20);
   fracture(3, 10);
+  jvp(2, 40, PP_PARTIAL_NONE);
+  jvp(3, 14, PP_PARTIAL_LINEAR);
   errors();
 #ifdef _OPENMP
   omp_set_num_threads(threads);

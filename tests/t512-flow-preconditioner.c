@@ -17,11 +17,16 @@
  *    the water mass agrees to 1e-12 of the initial water and the pressures to 1e-6 of the
  *    largest suction (measured: 1e-14 kg/m and 3.1e-12);
  *  - the held factor is renewed: more than one factorisation, fewer than the fresh run's
- *    (measured 7 against 14; 11 when every iteration was counted);
+ *    (measured 7 against 13; 11 when every iteration was counted);
  *  - its Krylov iterations stay within twice the fresh run's plus 14 for each factorisation
  *    it saved (what one is worth by the rule's cost model; measured 237 against a bound of
- *    430).  The first factor kept for good (the behaviour before the rule) took 894
- *    iterations on the bar's first ten adaptive steps, with two factorisations.
+ *    432; with the differenced Jacobian before 2026-12-17, 14 fresh factorisations and a
+ *    bound of 430).  The first factor kept for good (the behaviour before the rule) took
+ *    894 iterations on the bar's first ten adaptive steps, with two factorisations.
+ * And the Jacobian GMRES applies (analytic: storage, conductances and their k_r) against
+ * forward differences of the stage's residual after the last step, z = ±1 kPa: at ε = 1e-4
+ * (0.1 Pa) within 1e-5 of max |J z| (measured 1.3e-7), and the difference falls as ε, the
+ * truncation error of forward differences: at ε = 1e-3 at least 5 times larger (measured 10).
  */
 #include <math.h>
 #include <stdio.h>
@@ -41,6 +46,39 @@ typedef struct {
   double *p;
 } result;
 
+/* The analytic Jacobian product GMRES applies against forward differences of the residual,
+ * at the state after the last step: z random over the DOFs (the porous points: the bar
+ * prescribes no pressure), ±1 kPa. */
+static void jacobian(pp_model *m, pp_flowstep *f) {
+  const pp_idx n = m->points->n;
+  double *z = calloc((size_t)n, sizeof *z), *wa = calloc((size_t)n, sizeof *wa);
+  double *wd = calloc((size_t)n, sizeof *wd);
+  unsigned long long seed = 12345;
+  int64_t ndof = 0;
+  for (pp_idx i = 0; i < n; ++i)
+    if (m->points->flags[i] & PP_PT_POROUS) {
+      seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
+      z[ndof++] = 1e3 * ((double)(seed >> 11) / 9007199254740992.0 * 2.0 - 1.0);
+    }
+  CHECK(pp_flowstep_jacobian(f, NULL, NULL, NULL, z, wa, 0.0) == 0, "J z: %s", pp_error_message());
+  double errs[2] = {0, 0}, big = 0;
+  for (int e = 0; e < 2; ++e) {
+    CHECK(pp_flowstep_jacobian(f, NULL, NULL, NULL, z, wd, e == 0 ? 1e-3 : 1e-4) == 0,
+          "differences: %s", pp_error_message());
+    for (int64_t r = 0; r < ndof; ++r) {
+      big = fmax(big, fabs(wa[r]));
+      errs[e] = fmax(errs[e], fabs(wa[r] - wd[r]));
+    }
+  }
+  printf("J z against forward differences: %.2g and %.2g of max |J z| at eps = 1e-3 and 1e-4 "
+         "(%lld unknowns)\n", errs[0] / big, errs[1] / big, (long long)ndof);
+  CHECK(big > 0, "J z = 0");
+  CHECK(errs[1] <= 1e-5 * big, "J z against differences: %g of %g", errs[1], big);
+  CHECK(errs[0] >= 5 * errs[1], "the difference does not fall as eps (%g, %g): the product is "
+        "not the derivative", errs[0], errs[1]);
+  free(z), free(wa), free(wd);
+}
+
 static int drive(pp_scene *s, pp_model *m, int fresh, result *out) {
   pp_flowstep *f = NULL;
   int ok = pp_flowstep_create(s, m->points, m->bonds, 0.0, NULL, &f) == 0;
@@ -55,6 +93,7 @@ static int drive(pp_scene *s, pp_model *m, int fresh, result *out) {
     CHECK(ok, "step %d (%g s): %s", k, dt, pp_error_message());
     pp_flowstep_accept(f);
   }
+  if (ok && !fresh) jacobian(m, f);
   out->st = pp_flowstep_get_stats(f);
   out->p = malloc((size_t)m->points->n * sizeof *out->p);
   memcpy(out->p, pp_flowstep_pressure(f), (size_t)m->points->n * sizeof *out->p);

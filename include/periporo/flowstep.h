@@ -16,8 +16,8 @@
  *   V_i { φ [S_r(p) − S_r,n] + φ S_r,n (p − p_n)/K_w + S_r,n (θ_{n+1} − θ_n) + L (p − p*) }
  *     − Δt V_i (Q_i(p) + r_i) = 0,
  * L = 0 (coupling `paper`) or S_r,n² / κ (`fixed_stress`, default), by Newton (default:
- * GMRES on the full Jacobian, applied by differences of the residual, right-preconditioned
- * by the factor of the Picard matrix) or modified Picard (`solver.flow_solver: picard`):
+ * GMRES on the full Jacobian, applied analytically — storage, conductances and their
+ * dependence on p through k_r — right-preconditioned by the factor of the Picard matrix) or modified Picard (`solver.flow_solver: picard`):
  * the Picard matrix Δt A(k_r frozen) + diag(V (φ S_r'(p) + φ S_r,n / K_w + L)) is symmetric
  * positive definite and goes to CHOLMOD (a stale factor first, as for the mechanics).
  * Boundaries: prescribed pressure (no unknown), flux r_i = q A_i / V_i on a face's outer
@@ -118,6 +118,17 @@ void pp_flowstep_initial_q(const pp_flowstep *f, double *q);
 double pp_flowstep_split_gap(const pp_flowstep *f, double *dpmax);
 
 pp_flowstep_stats pp_flowstep_get_stats(const pp_flowstep *f);
+
+/**
+ * w = J z: the stage-2 Jacobian of the mass residual over the free DOFs at the current
+ * pressures, as GMRES applies it (the conductances are first refreshed at the current p with
+ * u, state and zeta, as pp_flowstep_solve gets them).  With eps > 0, forward differences of
+ * the residual instead, [R(p + ε z) − R(p)] / ε: the check of the analytic product (it
+ * allocates; tests).  Held and fixed points are not varied, held rows are 0.
+ * @return 0; PP_ERR_INPUT without solver.flow: newton; PP_ERR_NOMEM
+ */
+int pp_flowstep_jacobian(pp_flowstep *f, const double *u, const uint8_t *state,
+                         const double *zeta, const double *z, double *w, double eps);
 
 /** Forget the factorisation of the flow matrix (see pp_newton_reset). */
 void pp_flowstep_reset(pp_flowstep *f);

@@ -114,6 +114,20 @@ void pp_flow_update_conductivity(pp_flow *f, const double *p, const double *u,
 /** Q_i (1/s) for pressures p with the current conductances; Q of non-porous points is 0. */
 void pp_flow_rate(const pp_flow *f, const double *p, double *Q);
 
+/** dk_r/dp at each porous point for pressures p (0 elsewhere), into dkr (n). */
+void pp_flow_dkr(const pp_flow *f, const double *p, double *dkr);
+
+/**
+ * The directional derivative dQ = (∂Q/∂p) z of pp_flow_rate at p, the conductances of the
+ * last pp_flow_update_conductivity (which must have been at p, with the same displacements):
+ * the conductance term ĉ (z_j − z_i) and the change of ĉ through k_r (the harmonic mean's
+ * derivative times dkr = pp_flow_dkr(p)), the fracture widths held.  No transcendental
+ * function: one pass over the bonds.  z (n) is 0 where p is not varied.  Owner-computes
+ * over points, OpenMP: bitwise the same at any thread count.
+ */
+void pp_flow_rate_jvp(const pp_flow *f, const double *p, const double *dkr, const double *z,
+                      double *dQ);
+
 /** Serial oracle of pp_flow_rate, computing c_ij from its definition bond by bond. */
 void pp_flow_rate_ref(const pp_flow *f, const double *p, double *Q);
 
