@@ -22,7 +22,10 @@
  * whose bond terms are exactly antisymmetric (a − b = −(b − a) in IEEE arithmetic), so
  * Σ V_i Q_i vanishes to round-off of the final sum.  Every loop is owner-computes over
  * points (writes only point i's entries or row i's bonds): bitwise identical at any thread
- * count.  pp_flow_rate and pp_flow_update_conductivity allocate nothing.
+ * count.  pp_flow_rate_jvp, the rate's derivative along a pressure change (the flow stage's
+ * GMRES applies it), reads the same conductances and the points' dk_r/dp (pp_flow_dkr, once
+ * per Newton iteration), so it calls no transcendental function.  pp_flow_rate,
+ * pp_flow_rate_jvp and pp_flow_update_conductivity allocate nothing.
  *
  * Matrix.  A = −∂(V Q)/∂p over the DOFs, upper triangle, diagonal first then ascending
  * columns.  The pattern (first call) holds every formed bond between two DOF points,
