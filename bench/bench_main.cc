@@ -10,6 +10,8 @@
 //   mech_solve/oblique2d assembly + factorisation + solve of the dry wing-crack specimen
 //   flow_residual/bar3d  one evaluation of the nonlocal Darcy inflow Q on the bar
 //   flow_conductivity/bar3d  k_r at the points and the bonds' conductances c_ij / x
+//   flow_jvp/bar3d       the rate's derivative along a pressure change (what the flow
+//                        stage's GMRES applies once per Krylov iteration)
 //   flow_matrix/bar3d    the values of the conductance matrix (pattern built once)
 //   coupled_step/bar3d   one whole coupled step of the bar at the paper's 1 s (predictor,
 //                        mechanics Newton, breakage check, flow stage, history row)
@@ -310,6 +312,26 @@ void BM_flow_conductivity_bar3d(benchmark::State &state) {
   bond_counters(state, nb, nb * 20.0 + static_cast<double>(bf.p.size()) * 24.0);
 }
 
+void BM_flow_jvp_bar3d(benchmark::State &state) {
+  bar_flow bf;
+  if (!bf.ok) {
+    state.SkipWithError(pp_error_message());
+    return;
+  }
+  const size_t n = bf.p.size();
+  std::vector<double> dkr(n), z(n), dQ(n);
+  pp_flow_dkr(bf.flow, bf.p.data(), dkr.data());
+  for (size_t i = 0; i < n; ++i) z[i] = 1e3 * static_cast<double>((i * 104729) % 200 - 100) / 100.0;
+  for (auto _ : state) {
+    pp_flow_rate_jvp(bf.flow, bf.p.data(), dkr.data(), z.data(), dQ.data());
+    benchmark::DoNotOptimize(dQ.data());
+  }
+  // streamed per bond: partner (4 B), conductance (8 B), geometric part (8 B), length class
+  // (1 B); per point p, z, dk_r, k_r, V, flags, dQ
+  const double nb = static_cast<double>(bf.bonds);
+  bond_counters(state, nb, nb * 21.0 + static_cast<double>(n) * (6 * 8 + 1));
+}
+
 void BM_flow_matrix_bar3d(benchmark::State &state) {
   bar_flow bf;
   if (!bf.ok) {
@@ -391,6 +413,7 @@ void BM_coupled_step_bar3d(benchmark::State &state) {
 BENCHMARK(BM_coupled_step_bar3d)->Name("coupled_step/bar3d")->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(1);
 BENCHMARK(BM_flow_residual_bar3d)->Name("flow_residual/bar3d")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_flow_conductivity_bar3d)->Name("flow_conductivity/bar3d")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_flow_jvp_bar3d)->Name("flow_jvp/bar3d")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_flow_matrix_bar3d)->Name("flow_matrix/bar3d")->Unit(benchmark::kMillisecond)->UseRealTime();
 
 BENCHMARK(BM_lps_residual_bar3d)->Name("lps_residual/bar3d")->Unit(benchmark::kMillisecond)->UseRealTime();
