@@ -179,6 +179,11 @@ void pp_flow_destroy(pp_flow **pf) {
   *pf = NULL;
 }
 
+/* The cubic law applies to intact bonds between two fracture points (fracture flow on). */
+static inline int cubic_law(const pp_flow *f, pp_idx i, pp_idx j, int64_t k) {
+  return f->aperture && f->fracpt[i] && f->fracpt[j] && intact(f->broken, k);
+}
+
 /*
  * Per-bond conductances ĉ = c_ij / x from kr, aperture, fracpt and f->broken.  Every factor
  * is symmetric in (i, j) and combined in a fixed order, so ĉ[b] == ĉ[mirror[b]] bitwise.
@@ -189,10 +194,9 @@ static void conductances(pp_flow *f) {
   const double kw_rg = f->par.conductivity / (f->par.water_density * f->par.gravity);
   const double inv12mu = f->aperture ? 1.0 / (12.0 * f->par.viscosity) : 0.0;
   const double *kr = f->kr, *ap = f->aperture, *geo = f->geo;
-  const uint8_t *fp = f->fracpt, *broken = f->broken;
   double *chat = f->chat;
-#pragma omp parallel for default(none) \
-    shared(b, n, kw_rg, inv12mu, kr, ap, fp, broken, geo, chat) schedule(static)
+#pragma omp parallel for default(none) shared(f, b, n, kw_rg, inv12mu, kr, ap, geo, chat) \
+    schedule(static)
   for (pp_idx i = 0; i < n; ++i) {
     for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
       if (geo[k] == 0.0) { /* no flow: a non-porous end, or one without porous partners */
@@ -204,8 +208,7 @@ static void conductances(pp_flow *f) {
       const double ksum = kr[i] + kr[j];
       const double krij = ksum > 0 ? 2.0 * (kr[i] * kr[j]) / ksum : 0.0;
       double kh = kw_rg * krij;
-      /* cubic law on intact bonds between two fracture points */
-      if (ap && fp[i] && fp[j] && intact(broken, k)) {
+      if (cubic_law(f, i, j, k)) {
         const double abar = 0.5 * (ap[i] + ap[j]);
         kh = fmax(kh, krij * abar * abar * inv12mu);
       }
@@ -399,7 +402,6 @@ void pp_flow_rate_jvp(const pp_flow *f, const double *pr, const double *dkr, con
   const pp_idx n = f->n;
   const int dim = f->dim;
   const double *chat = f->chat, *geo = f->geo, *kr = f->kr, *ap = f->aperture, *V = p->vol;
-  const uint8_t *fp = f->fracpt, *broken = f->broken;
   const double kw_rg = f->par.conductivity / (f->par.water_density * f->par.gravity);
   const double inv12mu = ap ? 1.0 / (12.0 * f->par.viscosity) : 0.0;
   const double *X = p->x[0], *Y = p->x[1], *Z = dim == 3 ? p->x[2] : NULL;
@@ -408,8 +410,8 @@ void pp_flow_rate_jvp(const pp_flow *f, const double *pr, const double *dkr, con
   const double rg2 = Z ? f->par.water_density * f->par.gravity_vec[2] : 0.0;
   const int grav = rg0 != 0 || rg1 != 0 || rg2 != 0;
 #pragma omp parallel for default(none)                                                       \
-    shared(b, p, n, chat, geo, kr, ap, fp, broken, V, kw_rg, inv12mu, X, Y, Z, rg0, rg1, rg2, \
-           grav, pr, dkr, z, dQ) schedule(static)
+    shared(f, b, p, n, chat, geo, kr, ap, V, kw_rg, inv12mu, X, Y, Z, rg0, rg1, rg2, grav, pr, \
+           dkr, z, dQ) schedule(static)
   for (pp_idx i = 0; i < n; ++i) {
     if (!porous(p, i)) {
       dQ[i] = 0.0;
@@ -429,12 +431,12 @@ void pp_flow_rate_jvp(const pp_flow *f, const double *pr, const double *dkr, con
           if (Z) gx += rg2 * (Z[j] - Z[i]);
           dphi -= gx;
         }
-        double mult = kw_rg;
-        if (ap && fp[i] && fp[j] && intact(broken, k)) {
+        double law = kw_rg; /* dĉ/dk_r,ij over geo */
+        if (cubic_law(f, i, j, k)) {
           const double abar = 0.5 * (ap[i] + ap[j]);
-          mult = fmax(kw_rg, abar * abar * inv12mu);
+          law = fmax(kw_rg, abar * abar * inv12mu);
         }
-        term += mult * geo[k] * 2.0 * (kj * kj * gi + ki * ki * gj) / (ks * ks) * dphi;
+        term += law * geo[k] * 2.0 * (kj * kj * gi + ki * ki * gj) / (ks * ks) * dphi;
       }
       acc += term * V[j] * pp_bond_vfrac(b, k);
     }
