@@ -78,6 +78,7 @@ typedef struct {
   int quiet;
   pp_flowstep *fs; /* the flow stage (NULL without flow) */
   int cascade;      /* the last failed try was a breakage cascade over the cap */
+  int steps_changed; /* restarted with other step controls than the checkpoint's */
   FILE *probes;     /* probes.csv, or NULL without probes */
   pp_idx *probe_pt; /* nearest point of every probe sample */
   int nsamples;
@@ -795,13 +796,15 @@ typedef struct {
 
 /* What a checkpoint belongs to: the version, the model's sizes and a hash of the resolved
  * scene without what may change on a restart (the file's path, the output folder, pictures,
- * checkpoint settings, time.end and output.times: a restart may extend a run; and
- * solver.factor_precision, which moves the answer within the solver's tolerance only: its
- * entry is cut from the text hashed, so checkpoints written before the key existed match). */
-static int fingerprint(const run *r, char *buf, size_t len) {
+ * checkpoint settings, time.end and output.times: a restart may extend a run; the step
+ * controls, which follow the fingerprint in plain words so that a restart can say what it
+ * changed; and solver.factor_precision, which moves the answer within the solver's tolerance
+ * only: its entry is cut from the text hashed).  `steps` gets the step controls. */
+static int fingerprint(const run *r, char *buf, size_t len, char *steps, size_t slen) {
+  const pp_scene *s = r->s;
   pp_scene *c = malloc(sizeof *c);
   PP_CHECK(c != NULL, PP_ERR_NOMEM, "out of memory");
-  *c = *r->s;
+  *c = *s;
   c->path[0] = '\0';
   c->output.directory[0] = '\0';
   c->output.pictures = 0;
@@ -809,6 +812,10 @@ static int fingerprint(const run *r, char *buf, size_t len) {
   c->output.checkpoint_interval = 0;
   c->output.ntimes = 0;
   c->time.end = 0;
+  c->time.step = c->time.max_step = c->time.min_step = 0;
+  c->time.pressure_change = c->time.approach = 0;
+  c->time.bonds_per_step = 0;
+  c->time.adaptive = false;
   char *json = pp_scene_to_json(c);
   free(c);
   PP_CHECK(json != NULL, PP_ERR_NOMEM, "out of memory");
@@ -821,9 +828,14 @@ static int fingerprint(const run *r, char *buf, size_t len) {
   uint64_t h = 14695981039346656037ull;
   for (const char *q = json; *q; ++q) h = (h ^ (unsigned char)*q) * 1099511628211ull;
   free(json);
-  snprintf(buf, len, "periporo %s; scene %s; %dD; %lld points; %lld bonds; scene hash %016llx",
-           PP_VERSION, r->s->name, r->dim, (long long)r->n, (long long)r->b->nbonds,
-           (unsigned long long)h);
+  snprintf(steps, slen,
+           "step controls: step %.9g s, max_step %.9g s, min_step %.9g s, pressure_change %.9g, "
+           "bonds_per_step %d, approach %.9g",
+           s->time.step, s->time.max_step, s->time.min_step, s->time.pressure_change,
+           s->time.bonds_per_step, s->time.approach);
+  snprintf(buf, len, "periporo %s; scene %s; %dD; %lld points; %lld bonds; model hash %016llx; %s",
+           PP_VERSION, s->name, r->dim, (long long)r->n, (long long)r->b->nbonds,
+           (unsigned long long)h, steps);
   return 0;
 }
 
@@ -867,8 +879,8 @@ static void ckpt_path(const run *r, char *buf, size_t len) {
  * two continue identically. */
 static int write_checkpoint(run *r, ck_run *cr, int exact) {
   const double t0 = pp_wtime();
-  char fp[512], path[1200];
-  PP_CALL(fingerprint(r, fp, sizeof fp));
+  char fp[1024], steps[400], path[1200];
+  PP_CALL(fingerprint(r, fp, sizeof fp, steps, sizeof steps));
   RUN_SCALARS(TO_CK)
   cr->newmark_dt = r->dt;
   cr->ncv = (int64_t)r->ncv;
@@ -911,13 +923,22 @@ static int reopen_at(const run *r, const char *name, int64_t bytes, FILE **out) 
 
 /* Put the run in the state of the checkpoint (after setup; the files are reopened). */
 static int restore_checkpoint(run *r, const pp_checkpoint *ck, ck_run *cr) {
-  char fp[512];
-  PP_CALL(fingerprint(r, fp, sizeof fp));
-  if (strcmp(fp, ck->fingerprint) != 0)
+  char fp[1024], steps[400];
+  PP_CALL(fingerprint(r, fp, sizeof fp, steps, sizeof steps));
+  /* the same model with other step controls: the fingerprints agree up to the controls */
+  const size_t model = strlen(fp) - strlen(steps);
+  r->steps_changed = strcmp(fp, ck->fingerprint) != 0;
+  if (r->steps_changed && (strncmp(fp, ck->fingerprint, model) != 0 ||
+                           strncmp(ck->fingerprint + model, "step controls: ", 15) != 0))
     return pp_error_set(PP_ERR_INPUT, __FILE__, __LINE__, __func__,
                         "%s:1:1: the checkpoint belongs to another scene or version (it says "
                         "'%s'; this run is '%s'); restart with the scene file and --set options "
-                        "the run was started with", ck->path, ck->fingerprint, fp);
+                        "the run was started with (only time.end, output settings, the step "
+                        "controls and solver.factor_precision may change)",
+                        ck->path, ck->fingerprint, fp);
+  if (r->steps_changed && !r->quiet)
+    fprintf(stderr, "periporo: the checkpoint's %s; this run continues with %s\n",
+            ck->fingerprint + model, steps);
   size_t n = 0;
   const void *d = pp_checkpoint_find(ck, "run", &n);
   PP_CHECK(d && n == sizeof *cr, PP_ERR_INPUT, "%s:1:1: the checkpoint has no run state; start "
@@ -1143,11 +1164,21 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
     cuts = cr.cuts;
     cascade_cuts = cr.cascade_cuts;
     ck_step = step;
+    if (r->steps_changed) { /* the next step obeys this run's controls */
+      if (s->time.adaptive) {
+        dt = fmin(s->time.max_step, fmax(dt, s->time.min_step));
+      } else {
+        dt = s->time.step;
+        cuts = 0;
+      }
+    }
     if (!r->quiet)
       fprintf(stderr, "periporo: continuing from %s/checkpoint.bin at t = %.6g s, step %lld%s\n",
               r->dir, t, (long long)step,
-              cr.exact ? "" : " (taken between sync points: the rest of the run matches an "
-                              "uninterrupted one to the solver tolerance, not bitwise)");
+              r->steps_changed ? " (with other step controls: the rest of the run follows them)"
+              : cr.exact       ? ""
+                               : " (taken between sync points: the rest of the run matches an "
+                                 "uninterrupted one to the solver tolerance, not bitwise)");
   } else {
     PP_TRY(rc, open_history(r));
     PP_TRY(rc, open_probes(r, 1));

@@ -20,6 +20,11 @@
  *  4. Bad restarts fail cleanly with exit 2 and a located line: another scene (a changed
  *     modulus) is refused by the fingerprint; a damaged checkpoint (one byte flipped) by
  *     its checksum; a folder without a checkpoint is an i/o error (exit 1).
+ *  5. A restart may change the step controls: run D stops after 150 steps (--max-steps) and
+ *     is continued with `time.step=5s`.  It must say which controls it changed, keep D's
+ *     first 150 rows (equal to A's, bitwise but for the clock), and take the remaining
+ *     1500 s in 300 steps of 5 s: steps numbered 1..450 once, none after step 150 longer
+ *     than 5 s, the last at 3000 s.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <fcntl.h>
@@ -130,6 +135,43 @@ static int last_row(const char *dir, double *v, int maxc) {
   for (char *tok = strtok(line, ","); tok && c < maxc; tok = strtok(NULL, ",")) v[c++] = atof(tok);
   free(b);
   return c;
+}
+
+/* The first `n` rows of history.csv without the clock (NULL when it has fewer). */
+static char *first_rows(const char *dir, int n) {
+  char *h = history_without_clock(dir);
+  char *q = h;
+  for (int k = 0; q && k <= n; ++k) { /* the header and n rows */
+    q = strchr(q, '\n');
+    if (q) ++q;
+  }
+  if (!q) {
+    free(h);
+    return NULL;
+  }
+  *q = '\0';
+  return h;
+}
+
+/* The longest dt (column 3) of the history rows after step `from`, and the last time. */
+static double longest_after(const char *dir, int from, double *t_last) {
+  char path[1024];
+  snprintf(path, sizeof path, "%s/history.csv", dir);
+  FILE *f = fopen(path, "r");
+  if (!f) return -1;
+  char line[8192];
+  double worst = 0;
+  *t_last = 0;
+  if (fgets(line, sizeof line, f))
+    while (fgets(line, sizeof line, f)) {
+      char *e = NULL;
+      long step = strtol(line, &e, 10);
+      double t = strtod(e + 1, &e), dt = strtod(e + 1, NULL);
+      if (step > from && dt > worst) worst = dt;
+      *t_last = t;
+    }
+  fclose(f);
+  return worst;
 }
 
 /* Steps numbered 1..n, each once. */
@@ -261,6 +303,29 @@ int main(int argc, char **argv) {
   mkdir(path, 0755);
   const char *ef[] = {"--restart", path, "--quiet", NULL};
   CHECK_EQ(run_to_end(ef, err), 1);
+
+  /* 5. other step controls on a restart */
+  char D[600];
+  snprintf(D, sizeof D, "%s/D", root);
+  const char *eg[] = {"-o", D, "--quiet", "--max-steps", "150", NULL};
+  CHECK_EQ(run_to_end(eg, err), 0);
+  const char *eg2[] = {"--restart", D, "--set", "time.step=5s", NULL}; /* not quiet */
+  CHECK_EQ(run_to_end(eg2, err), 0);
+  msg = slurp(err, NULL);
+  CHECK(msg && strstr(msg, "checkpoint's step controls: step 10 s") &&
+            strstr(msg, "continues with step controls: step 5 s") &&
+            strstr(msg, "with other step controls"),
+        "the restart does not say what it changed: %s", msg ? msg : "(none)");
+  free(msg);
+  CHECK(steps_once(D, 450), "history of D does not number its steps 1..450 once");
+  char *fa = first_rows(A, 150), *fd = first_rows(D, 150);
+  CHECK(fa && fd && strcmp(fa, fd) == 0, "D's first 150 rows differ from A's");
+  free(fa);
+  free(fd);
+  double t_last = 0, longest = longest_after(D, 150, &t_last);
+  printf("run D after the restart: longest step %.9g s, last time %.9g s\n", longest, t_last);
+  CHECK(longest > 0 && longest <= 5.0 + 1e-9, "a step after the restart is %.9g s long", longest);
+  CHECK_NEAR(t_last, 3000.0, 1e-9);
 
   char cmd[700];
   snprintf(cmd, sizeof cmd, "rm -rf '%s'", root);
