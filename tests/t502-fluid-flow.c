@@ -168,6 +168,17 @@ static void random_state(const fixture *fx, double *p, double *u, double *zeta, 
   break_some(fx, st, 7);
 }
 
+/* A random_state field in new arrays (the caller frees them). */
+static void random_field(const fixture *fx, unsigned long long *seed, double **p, double **u,
+                         double **zeta, uint8_t **st) {
+  const size_t n = (size_t)fx->p->n;
+  *p = calloc(n, sizeof **p);
+  *u = calloc(n * fx->p->dim, sizeof **u);
+  *zeta = calloc(n, sizeof **zeta);
+  *st = calloc((size_t)fx->b->nbonds, 1);
+  random_state(fx, *p, *u, *zeta, *st, seed);
+}
+
 /* ---------------------------------------------------------------- (a), (b) */
 static void oracle(int dim, int side, pp_partial_volume pv) {
   fixture fx;
@@ -178,13 +189,12 @@ static void oracle(int dim, int side, pp_partial_volume pv) {
   const pp_idx n = fx.p->n;
   const int64_t nb = fx.b->nbonds;
   unsigned long long seed = 2024 + dim;
-  double *p = calloc((size_t)n, sizeof *p), *u = calloc((size_t)n * dim, sizeof *u);
-  double *zeta = calloc((size_t)n, sizeof *zeta);
+  double *p, *u, *zeta;
+  uint8_t *st;
+  random_field(&fx, &seed, &p, &u, &zeta, &st);
   double *q1 = calloc((size_t)n, sizeof *q1), *q2 = calloc((size_t)n, sizeof *q2);
   double *qr = calloc((size_t)n, sizeof *qr), *chat1 = malloc((size_t)nb * sizeof *chat1);
   double *kr1 = malloc((size_t)n * sizeof *kr1), *ap1 = malloc((size_t)n * sizeof *ap1);
-  uint8_t *st = calloc((size_t)nb, 1);
-  random_state(&fx, p, u, zeta, st, &seed);
 
   /* the same update and rate at 1 and 2 threads: identical bits */
   set_threads(1);
@@ -625,16 +635,15 @@ static void jvp(int dim, int side, pp_partial_volume pv) {
     return;
   }
   const pp_idx n = fx.p->n;
-  const int64_t nb = fx.b->nbonds;
   unsigned long long seed = 77 + dim;
-  double *p = calloc((size_t)n, sizeof *p), *u = calloc((size_t)n * dim, sizeof *u);
-  double *zeta = calloc((size_t)n, sizeof *zeta), *z = calloc((size_t)n, sizeof *z);
+  double *p, *u, *zeta;
+  uint8_t *st;
+  random_field(&fx, &seed, &p, &u, &zeta, &st);
+  double *z = calloc((size_t)n, sizeof *z);
   double *pq = calloc((size_t)n, sizeof *pq), *dkr = calloc((size_t)n, sizeof *dkr);
   double *dq1 = calloc((size_t)n, sizeof *dq1), *dq2 = calloc((size_t)n, sizeof *dq2);
   double *qp = calloc((size_t)n, sizeof *qp), *qm = calloc((size_t)n, sizeof *qm);
   double *dq0 = calloc((size_t)n, sizeof *dq0), *zero = calloc((size_t)n, sizeof *zero);
-  uint8_t *st = calloc((size_t)nb, 1);
-  random_state(&fx, p, u, zeta, st, &seed);
   int nlin = 0;
   for (pp_idx i = 0; i < n; ++i)
     if (i % 10 == 3 && p[i] < 0) p[i] = -(20.0 + 60.0 * fabs(urand(&seed))), ++nlin;
