@@ -815,7 +815,6 @@ static int fingerprint(const run *r, char *buf, size_t len, char *steps, size_t 
   c->time.step = c->time.max_step = c->time.min_step = 0;
   c->time.pressure_change = c->time.approach = 0;
   c->time.bonds_per_step = 0;
-  c->time.adaptive = false;
   char *json = pp_scene_to_json(c);
   free(c);
   PP_CHECK(json != NULL, PP_ERR_NOMEM, "out of memory");
