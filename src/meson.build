@@ -1,24 +1,5 @@
-srcs += files(
-  'pp_error.c',
-  'pp_units.c',
-  'pp_scene.c',
-  'pp_scene_tree.c',
-  'pp_scene_schema.c',
-  'pp_scene_read.c',
-  'pp_scene_bc.c',
-  'pp_scene_json.c',
-  'pp_points.c',
-  'pp_cells.c',
-  'pp_bonds.c',
-  'pp_csr.c',
-  'pp_cholesky.c',
-  'pp_cholesky_single.c',
-  'pp_model.c',
-  'pp_solid.c',
-  'pp_fluid.c',
-  'pp_newton.c',
-  'pp_flowstep.c',
-  'pp_stepper.c',
-  'pp_output.c',
-  'pp_picture.c',
-)
+# The library, folder by folder from the lowest layer up (src/README.md: what each folder does
+# and what it may include).  src/cli/main.c, the command, is built by the top-level meson.build.
+foreach layer : ['base', 'solve', 'scene', 'geometry', 'physics', 'io', 'run']
+  subdir(layer)
+endforeach

@@ -18,7 +18,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#include "periporo/points.h"
+#include "periporo/index.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -27,13 +27,12 @@
 #include <stdint.h>
 
 #include "periporo/error.h"
+#include "periporo/index.h"
 #include "periporo/scene.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
-
-typedef int32_t pp_idx; /**< point / DOF index (must match CHOLMOD's int flavour) */
 
 #define PP_BLOCK 64  /**< points per block: arrays are padded to a multiple of this */
 #define PP_ALIGN 64  /**< byte alignment of every per-point and per-bond array */

@@ -17,7 +17,7 @@
  * → apply `--set` overrides to the tree → structural check in document order → typed
  * reading and cross-key validation in schema order → free the tree.  The first error wins.
  *
- * Not part of the public interface: nothing outside src/pp_scene*.c / pp_units.c includes it.
+ * Not part of the public interface: nothing outside src/scene/ includes it.
  */
 #ifndef PERIPORO_SCENE_INTERNAL_H
 #define PERIPORO_SCENE_INTERNAL_H

@@ -4,7 +4,7 @@
  *   pp_cholesky.c         analyse / factorise / solve / PCG on CHOLMOD, the symmetric product
  *   pp_cholesky_single.c  a supernodal factor rounded to single precision, and its solves
  *
- * Not part of the public interface: nothing outside src/pp_cholesky*.c includes it.
+ * Not part of the public interface: nothing outside src/solve/pp_cholesky*.c includes it.
  */
 #ifndef PERIPORO_CHOLESKY_INTERNAL_H
 #define PERIPORO_CHOLESKY_INTERNAL_H

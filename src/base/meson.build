@@ -1,0 +1,1 @@
+srcs += files('pp_error.c')

@@ -1,0 +1,1 @@
+srcs += files('pp_output.c', 'pp_picture.c')

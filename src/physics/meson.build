@@ -1,0 +1,1 @@
+srcs += files('pp_solid.c', 'pp_fluid.c')

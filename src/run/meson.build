@@ -1,0 +1,1 @@
+srcs += files('pp_flowstep.c', 'pp_stepper.c')
