@@ -54,7 +54,7 @@ run_case() {
     bar) args=(inputs/desiccation_bar_3d.yaml --set discretization.spacing=4mm
                --set time.max_step=5min --set time.min_step=1s
                --set time.pressure_change=0.05 --set time.bonds_per_step=400
-               --set time.end="$bar_end") ;;
+               --set time.end="$bar_end" --set "output.times=[1 hr, $bar_end]") ;;
     *) echo "unknown case $3" >&2; return 1 ;;
   esac
   local t0=$SECONDS
