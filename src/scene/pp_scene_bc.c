@@ -22,7 +22,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "pp_scene_internal.h"
+#include "pp_scene_bc.h"
 
 #define GAS_CONSTANT 8.314462618  /* J/(mol K), CODATA 2018 (exact since the 2019 SI) */
 #define WATER_MOLAR_MASS 0.018015 /* kg/mol */

@@ -11,7 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "pp_scene_internal.h"
+#include "periporo/scene.h"
 
 /* ---------------------------------------------------------------- the output buffer */
 

@@ -16,7 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "pp_scene_internal.h"
+#include "pp_scene_read.h"
 
 /* ---------------------------------------------------------------- sections */
 

@@ -17,7 +17,7 @@
 #include <string.h>
 #include <threads.h>
 
-#include "pp_scene_internal.h"
+#include "pp_scene_schema.h"
 
 /* ---------------------------------------------------------------- the table */
 

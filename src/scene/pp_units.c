@@ -23,7 +23,7 @@
 
 #include "periporo/error.h"
 #include "periporo/scene.h"
-#include "pp_scene_internal.h"
+#include "pp_units.h"
 
 /* ---------------------------------------------------------------- tables */
 
