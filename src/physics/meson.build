@@ -1,1 +1,1 @@
-srcs += files('pp_solid.c', 'pp_fluid.c')
+srcs += files('pp_solid.c', 'pp_fluid.c', 'pp_breakage.c')
