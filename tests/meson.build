@@ -1,6 +1,7 @@
 # One program per test (tNNN-<module>-<topic>.c), numbered by module:
 # 1xx input (units, scene), 2xx geometry (points, cells, bonds), 3xx numerics (csr),
-# 9xx the command line end to end.  Suite `quick` runs in seconds; `long` in minutes.
+# 9xx the command line end to end; 0xx the source tree itself.  Suite `quick` runs in seconds;
+# `long` in minutes.
 quick_tests = [
   't101-units',
   't102-scene-errors',
@@ -24,6 +25,10 @@ quick_tests = [
   't512-flow-preconditioner',
   't601-picture',
 ]
+
+# The layers of src/README.md, held against the code (includes, order, sizes).
+test('t001-source-layout', find_program('python3'),
+     args: [files('t001-source-layout.py')], suite: 'quick', timeout: 60)
 
 foreach t : quick_tests
   exe = executable(t, t + '.c', dependencies: periporo_dep)

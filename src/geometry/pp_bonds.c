@@ -365,6 +365,52 @@ static int build_mirrors(pp_bonds *b, int nthreads) {
   return 0;
 }
 
+/* Thread t searches cells cut_at[t] .. cut_at[t + 1]: the first cell whose start is at least
+ * t n / T, so the runs hold about equal numbers of points. */
+static void thread_runs(const pp_cells *cl, pp_idx n, int nthreads, int64_t *cut_at) {
+  for (int t = 0; t <= nthreads; ++t) {
+    int64_t target = (int64_t)n * t / nthreads, lo = 0, hi = cl->ncells;
+    while (lo < hi) {
+      int64_t mid = lo + (hi - lo) / 2;
+      if (cl->start[mid] < target) lo = mid + 1;
+      else hi = mid;
+    }
+    cut_at[t] = t == nthreads ? cl->ncells : lo;
+  }
+}
+
+/* A lattice cloud's final arrays, and each thread's window in them: thread t's window starts
+ * at (its first point) × bound + t, bound being the number of lattice offsets within the
+ * radius. */
+static int lattice_windows(const pp_points *p, const pp_cells *cl, const int64_t *cut_at,
+                           int nthreads, double radius, pp_bonds *b, tbuf *tb) {
+  const double h = p->spacing;
+  size_t bound = 0;
+  const int m = (int)(radius / h) + 1;
+  const double lim = (radius / h) * (radius / h) * (1.0 + R2_TOL);
+  for (int a = -m; a <= m; ++a)
+    for (int c = -m; c <= m; ++c)
+      for (int e = (p->dim == 3 ? -m : 0); e <= (p->dim == 3 ? m : 0); ++e) {
+        int k = a * a + c * c + e * e;
+        bound += k > 0 && k <= lim;
+      }
+  size_t total;
+  PP_CALL(pp_mul_size((size_t)p->n, bound, &total, "bond bound"));
+  total += (size_t)nthreads + 1;
+  PP_CALL(pp_alloc_raw(total, sizeof(pp_idx), (void **)&b->j, "bond partners"));
+  PP_CALL(pp_alloc_raw(total, 1, (void **)&b->cls, "bond length classes"));
+  for (int t = 0; t < nthreads; ++t) {
+    size_t first = (size_t)cl->start[cut_at[t]], last = (size_t)cl->start[cut_at[t + 1]];
+    size_t off = first * bound + (size_t)t;
+    tb[t].j = b->j + off;
+    tb[t].c = b->cls + off;
+    tb[t].cap = (last - first) * bound + 1;
+    tb[t].row_bound = bound;
+    tb[t].fixed = 1;
+  }
+  return 0;
+}
+
 int pp_bonds_build(const pp_points *p, const pp_cells *cl, double horizon,
                    pp_partial_volume partial, const pp_crack *cracks, int ncracks,
                    pp_bonds **out) {
@@ -395,45 +441,13 @@ int pp_bonds_build(const pp_points *p, const pp_cells *cl, double horizon,
   tb = calloc((size_t)nthreads, sizeof *tb);
   if (!tb) PP_FAIL(rc, PP_ERR_NOMEM, "out of memory for search buffers");
   PP_TRY(rc, pp_alloc((size_t)nthreads + 1, sizeof(int64_t), (void **)&cut_at, "thread runs"));
-  for (int t = 0; t <= nthreads; ++t) { /* first cell whose start >= t n / T */
-    int64_t target = (int64_t)p->n * t / nthreads, lo = 0, hi = cl->ncells;
-    while (lo < hi) {
-      int64_t mid = lo + (hi - lo) / 2;
-      if (cl->start[mid] < target) lo = mid + 1;
-      else hi = mid;
-    }
-    cut_at[t] = t == nthreads ? cl->ncells : lo;
-  }
+  thread_runs(cl, p->n, nthreads, cut_at);
 
   /* ---- 2. search; row counts into ptr[i + 1].  Lattice clouds write straight into the
    * final arrays: thread t's window starts at (its first point) × bound + t, where bound is
    * the number of lattice offsets within R (no row can exceed it; the +t leaves the one slot
    * that the branch-free append may scribble past a row).  Other clouds use buffers. */
-  size_t bound = 0;
-  if (lattice) {
-    const int m = (int)(radius / h) + 1;
-    const double lim = (radius / h) * (radius / h) * (1.0 + R2_TOL);
-    for (int a = -m; a <= m; ++a)
-      for (int c = -m; c <= m; ++c)
-        for (int e = (p->dim == 3 ? -m : 0); e <= (p->dim == 3 ? m : 0); ++e) {
-          int k = a * a + c * c + e * e;
-          bound += k > 0 && k <= lim;
-        }
-    size_t total;
-    PP_TRY(rc, pp_mul_size((size_t)p->n, bound, &total, "bond bound"));
-    total += (size_t)nthreads + 1;
-    PP_TRY(rc, pp_alloc_raw(total, sizeof(pp_idx), (void **)&b->j, "bond partners"));
-    PP_TRY(rc, pp_alloc_raw(total, 1, (void **)&b->cls, "bond length classes"));
-    for (int t = 0; t < nthreads; ++t) {
-      size_t first = (size_t)cl->start[cut_at[t]], last = (size_t)cl->start[cut_at[t + 1]];
-      size_t off = first * bound + (size_t)t;
-      tb[t].j = b->j + off;
-      tb[t].c = b->cls + off;
-      tb[t].cap = (last - first) * bound + 1;
-      tb[t].row_bound = bound;
-      tb[t].fixed = 1;
-    }
-  }
+  if (lattice) PP_TRY(rc, lattice_windows(p, cl, cut_at, nthreads, radius, b, tb));
   int64_t *cnt = b->ptr + 1;
 #pragma omp parallel num_threads(nthreads) default(none) \
     shared(p, cl, b, tb, cut_at, cnt, horizon, radius, partial, inv_h2, lattice, cracks, ncracks, \

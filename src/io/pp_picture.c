@@ -533,6 +533,58 @@ static void nice_axis(double *lo, double *hi, double *step) {
   *hi = ceil(*hi / *step - 1e-9) * *step;
 }
 
+/* The plot area pl (left, top, right, bottom pixels) and the data ranges it shows. */
+typedef struct {
+  double pl[4], xr[2], yr[2], sx, sy;
+} crv_frame;
+
+/* The legend of a curves picture: a box of one row per series, in the plot corner that covers
+ * the fewest data points. */
+static void draw_legend(cairo_t *cr, const crv_frame *f, const pp_series *s, int nseries) {
+  const double *pl = f->pl, *xr = f->xr, *yr = f->yr, sx = f->sx, sy = f->sy;
+  char buf[64];
+  double rgb[3];
+#define PX(x) (pl[0] + sx * ((x) - xr[0]))
+#define PY(y) (pl[3] - sy * ((y) - yr[0]))
+  /* box lw × bh, one row of height lh per series; the corner with the fewest points
+   * inside wins (ties: the first, top right) */
+  const double lh = 20, lw = 220, bh = 10 + lh * nseries;
+  double best_x = pl[2] - lw - 10, best_y = pl[1] + 10;
+  long best = -1;
+  for (int corner = 0; corner < 4; ++corner) {
+    const double cx = corner & 1 ? pl[0] + 10 : pl[2] - lw - 10;
+    const double cy = corner & 2 ? pl[3] - bh - 10 : pl[1] + 10;
+    long cnt = 0;
+    for (int k = 0; k < nseries; ++k)
+      for (int j = 0; j < s[k].n; ++j) {
+        const double x = PX(s[k].x[j]), y = PY(s[k].y[j]);
+        cnt += x >= cx && x <= cx + lw && y >= cy && y <= cy + bh;
+      }
+    if (best < 0 || cnt < best) best = cnt, best_x = cx, best_y = cy;
+  }
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_rectangle(cr, best_x, best_y, lw, bh);
+  cairo_fill_preserve(cr);
+  cairo_set_source_rgb(cr, 0.5, 0.5, 0.5);
+  cairo_set_line_width(cr, 1.0);
+  cairo_stroke(cr);
+  cairo_set_line_width(cr, 2.5);
+  for (int k = 0; k < nseries; ++k) {
+    const double y = best_y + 5 + lh * (k + 0.5);
+    pp_picture_series_colour(k, rgb);
+    cairo_set_source_rgb(cr, rgb[0], rgb[1], rgb[2]);
+    cairo_move_to(cr, best_x + 10, y);
+    cairo_line_to(cr, best_x + 40, y);
+    cairo_stroke(cr);
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    if (s[k].label) snprintf(buf, sizeof buf, "%s", s[k].label);
+    else snprintf(buf, sizeof buf, "series %d", k + 1);
+    text_at(cr, best_x + 48, y, buf, 0.0, 0.5, 13, 0.0);
+  }
+#undef PX
+#undef PY
+}
+
 /* Curves: check and range → nice axes → grid, ticks, labels → series → legend → PNG. */
 int pp_picture_curves(const char *path, const pp_series *s, int nseries, const char *title,
                       const char *xlabel, const char *ylabel) {
@@ -626,41 +678,8 @@ int pp_picture_curves(const char *path, const pp_series *s, int nseries, const c
 
   /* ---- legend: in the plot corner covering the fewest data points */
   if (nseries > 1) {
-    /* box lw × bh, one row of height lh per series; the corner with the fewest points
-     * inside wins (ties: the first, top right) */
-    const double lh = 20, lw = 220, bh = 10 + lh * nseries;
-    double best_x = pl[2] - lw - 10, best_y = pl[1] + 10;
-    long best = -1;
-    for (int corner = 0; corner < 4; ++corner) {
-      const double cx = corner & 1 ? pl[0] + 10 : pl[2] - lw - 10;
-      const double cy = corner & 2 ? pl[3] - bh - 10 : pl[1] + 10;
-      long cnt = 0;
-      for (int k = 0; k < nseries; ++k)
-        for (int j = 0; j < s[k].n; ++j) {
-          const double x = PX(s[k].x[j]), y = PY(s[k].y[j]);
-          cnt += x >= cx && x <= cx + lw && y >= cy && y <= cy + bh;
-        }
-      if (best < 0 || cnt < best) best = cnt, best_x = cx, best_y = cy;
-    }
-    cairo_set_source_rgb(cr, 1, 1, 1);
-    cairo_rectangle(cr, best_x, best_y, lw, bh);
-    cairo_fill_preserve(cr);
-    cairo_set_source_rgb(cr, 0.5, 0.5, 0.5);
-    cairo_set_line_width(cr, 1.0);
-    cairo_stroke(cr);
-    cairo_set_line_width(cr, 2.5);
-    for (int k = 0; k < nseries; ++k) {
-      const double y = best_y + 5 + lh * (k + 0.5);
-      pp_picture_series_colour(k, rgb);
-      cairo_set_source_rgb(cr, rgb[0], rgb[1], rgb[2]);
-      cairo_move_to(cr, best_x + 10, y);
-      cairo_line_to(cr, best_x + 40, y);
-      cairo_stroke(cr);
-      cairo_set_source_rgb(cr, 0, 0, 0);
-      if (s[k].label) snprintf(buf, sizeof buf, "%s", s[k].label);
-      else snprintf(buf, sizeof buf, "series %d", k + 1);
-      text_at(cr, best_x + 48, y, buf, 0.0, 0.5, 13, 0.0);
-    }
+    const crv_frame fr = {{pl[0], pl[1], pl[2], pl[3]}, {xr[0], xr[1]}, {yr[0], yr[1]}, sx, sy};
+    draw_legend(cr, &fr, s, nseries);
   }
 #undef PX
 #undef PY

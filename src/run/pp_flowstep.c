@@ -102,9 +102,33 @@ static double Lterm(const pp_flowstep *f, pp_idx i) {
   return f->Srn[i] * f->Srn[i] / (f->kfac ? f->kfac[i] * f->kappa : f->kappa);
 }
 
+/* The scene's pressure scale: what its conditions can make of the pore water (the initial
+ * suction, suction limits, prescribed pressures, tractions, and the undrained response of
+ * skeleton and water to a volumetric strain of STRAIN_REF, or to the strain a prescribed
+ * displacement imposes on the body, if larger).  A coupled step that ends far beyond it
+ * has gone unstable (an instability of the splitting grows without bound while every
+ * solve converges), so it is refused like any other failed step.  Returns the bound on |p|. */
+static double pressure_bound(const pp_scene *s, double kappa, double Kw, double phi) {
+  double scale = fmax(1e3, fabs(s->init.suction)), size = 0, disp = 0;
+  for (int k = 0; k < s->nboxes; ++k)
+    for (int d = 0; d < s->dim; ++d) size = fmax(size, s->boxes[k].max[d] - s->boxes[k].min[d]);
+  for (int g = 0; g < s->nregions; ++g) {
+    const pp_region_def *r = &s->regions[g];
+    if (r->has & PP_BC_PRESSURE) scale = fmax(scale, fabs(r->pressure));
+    if (r->has & PP_BC_EVAPORATION) scale = fmax(scale, r->evap_suction_limit);
+    for (int d = 0; d < s->dim; ++d) {
+      if (r->has & PP_BC_TRACTION) scale = fmax(scale, fabs(r->traction[d]));
+      if (r->disp_comp[d]) disp = fmax(disp, fabs(r->disp[d]));
+      if (r->vel_comp[d]) disp = fmax(disp, fabs(r->vel[d]) * s->time.end);
+    }
+  }
+  const double strain = fmax(STRAIN_REF, size > 0 ? disp / size : 0.0);
+  scale = fmax(scale, (kappa + Kw / phi) * strain);
+  return BOUND_FACTOR * scale;
+}
+
 int pp_flowstep_create(const pp_scene *s, const pp_points *p, const pp_bonds *b, double kappa,
-                       const double *kfac,
-                       pp_flowstep **out) {
+                       const double *kfac, pp_flowstep **out) {
   int rc = 0;
   *out = NULL;
   pp_flowstep *f = calloc(1, sizeof *f);
@@ -124,30 +148,7 @@ int pp_flowstep_create(const pp_scene *s, const pp_points *p, const pp_bonds *b,
   f->p0eff = s->init.effective_stress;
   f->zeta_fr = s->mat.fracture.damage_threshold;
   f->fixed_stress = s->solver.coupling != PP_COUPLING_PAPER;
-  /* The scene's pressure scale: what its conditions can make of the pore water (the initial
-   * suction, suction limits, prescribed pressures, tractions, and the undrained response of
-   * skeleton and water to a volumetric strain of STRAIN_REF, or to the strain a prescribed
-   * displacement imposes on the body, if larger).  A coupled step that ends far beyond it
-   * has gone unstable (an instability of the splitting grows without bound while every
-   * solve converges), so it is refused like any other failed step. */
-  {
-    double scale = fmax(1e3, fabs(s->init.suction)), size = 0, disp = 0;
-    for (int k = 0; k < s->nboxes; ++k)
-      for (int d = 0; d < s->dim; ++d) size = fmax(size, s->boxes[k].max[d] - s->boxes[k].min[d]);
-    for (int g = 0; g < s->nregions; ++g) {
-      const pp_region_def *r = &s->regions[g];
-      if (r->has & PP_BC_PRESSURE) scale = fmax(scale, fabs(r->pressure));
-      if (r->has & PP_BC_EVAPORATION) scale = fmax(scale, r->evap_suction_limit);
-      for (int d = 0; d < s->dim; ++d) {
-        if (r->has & PP_BC_TRACTION) scale = fmax(scale, fabs(r->traction[d]));
-        if (r->disp_comp[d]) disp = fmax(disp, fabs(r->disp[d]));
-        if (r->vel_comp[d]) disp = fmax(disp, fabs(r->vel[d]) * s->time.end);
-      }
-    }
-    const double strain = fmax(STRAIN_REF, size > 0 ? disp / size : 0.0);
-    scale = fmax(scale, (kappa + f->Kw / f->phi) * strain);
-    f->p_bound = BOUND_FACTOR * scale;
-  }
+  f->p_bound = pressure_bound(s, kappa, f->Kw, f->phi);
   pp_flow_params par;
   memset(&par, 0, sizeof par);
   par.ret = f->ret;

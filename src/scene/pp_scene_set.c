@@ -47,6 +47,43 @@ static void drop_exclusive(pp_node *map, const char *schema_parent, const pp_key
   }
 }
 
+/* The last component of override `index`: parse its value (after `eq` in `set`) and put it
+ * under key `comp` (located at csrc) of map `cur`, whose schema path is `schema` and
+ * definition d (in_coll: an entry of a named collection). */
+static int put_value(pp_tree *t, pp_node *cur, const char *set, const char *eq, int index,
+                     const char *comp, pp_src csrc, const char *schema, const pp_key_def *d,
+                     bool in_coll) {
+  /* --- parse the value and put it in place; its locations are columns of the override
+   * text (voff = the value's offset in it) */
+  size_t voff = (size_t)(eq - set) + 1;
+  pp_node *v = NULL;
+  PP_CALL(pp_scene_tree_parse(t, eq + 1, strlen(eq + 1), index, (int)voff, &v));
+  if (!v) { /* empty value: a null scalar */
+    int rc = 0;
+    v = pp_scene_node_new(t, PP_NODE_SCALAR, (pp_src){"--set", index, (int)voff + 1}, &rc);
+    if (!v) return rc;
+    v->plain = true;
+  }
+  char *key = pp_scene_strndup(t, comp, strlen(comp));
+  if (!key) return PP_ERR_NOMEM;
+  v->key = key;
+  v->key_src = csrc;
+  if (!in_coll) {
+    /* setting one of a mutually exclusive group removes the others; the group is looked
+     * up under the schema parent = schema without its last component */
+    char sp[PP_SCENE_PATH_MAX];
+    snprintf(sp, sizeof sp, "%s", schema);
+    char *ld = strrchr(sp, '.');
+    if (ld)
+      *ld = '\0';
+    else
+      sp[0] = '\0';
+    drop_exclusive(cur, sp, d, key);
+  }
+  pp_scene_node_put(cur, v);
+  return 0;
+}
+
 /* Phases: split "path=value" and trim the path; walk the path component by component
  * (fixed keys are checked against the schema, collection entries against the tree); parse
  * the value and put it in place. */
@@ -123,37 +160,7 @@ int pp_scene_tree_set(pp_tree *t, pp_node *root, const char *set, int index) {
     }
     if (*done) strcat(done, ".");
     strcat(done, comp);
-    if (last) {
-      /* --- parse the value and put it in place; its locations are columns of the override
-       * text (voff = the value's offset in it) */
-      size_t voff = (size_t)(eq - set) + 1;
-      pp_node *v = NULL;
-      PP_CALL(pp_scene_tree_parse(t, eq + 1, strlen(eq + 1), index, (int)voff, &v));
-      if (!v) { /* empty value: a null scalar */
-        int rc = 0;
-        v = pp_scene_node_new(t, PP_NODE_SCALAR, (pp_src){"--set", index, (int)voff + 1}, &rc);
-        if (!v) return rc;
-        v->plain = true;
-      }
-      char *key = pp_scene_strndup(t, comp, strlen(comp));
-      if (!key) return PP_ERR_NOMEM;
-      v->key = key;
-      v->key_src = csrc;
-      if (!in_coll) {
-        /* setting one of a mutually exclusive group removes the others; the group is looked
-         * up under the schema parent = schema without its last component */
-        char sp[PP_SCENE_PATH_MAX];
-        snprintf(sp, sizeof sp, "%s", schema);
-        char *ld = strrchr(sp, '.');
-        if (ld)
-          *ld = '\0';
-        else
-          sp[0] = '\0';
-        drop_exclusive(cur, sp, d, key);
-      }
-      pp_scene_node_put(cur, v);
-      return 0;
-    }
+    if (last) return put_value(t, cur, set, eq, index, comp, csrc, schema, d, in_coll);
     /* --- descend: the key must name a map or a collection */
     if (d->kind != PP_K_MAP && d->kind != PP_K_COLL)
       return SCENE_ERR(csrc, "'%s' takes a value and has no keys; write --set %s=<value>", done,

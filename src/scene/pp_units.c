@@ -191,6 +191,96 @@ static void remedy(char *dst, size_t cap, pp_dim want) {
            pp_units_example(want));
 }
 
+/* The unit terms of a value (u .. stop), each symbol^power, '/' inverting the next term:
+ * their multiplier, divisor and exponent vector; *any when there is a term.  q quotes the
+ * value and fix is the remedy for messages. */
+static int parse_unit(const char *u, const char *stop, const char *q, const char *fix,
+                      double *mul, double *div, int e[4], bool *any, char *why, size_t whylen) {
+  bool percent = false;
+  int sign = +1;
+  while (u < stop) {
+    /* one term: symbol, optional ^power */
+    size_t n = symbol_len(u);
+    if (n == 0 || u + n > stop) {
+      snprintf(why, whylen, "unexpected '%c' in '%s'; %s", *u, q, fix);
+      return PP_ERR_INPUT;
+    }
+    const unit_def *d = unit_lookup(u, n);
+    if (!d) {
+      char us[64];
+      quote(us, sizeof us, u, n);
+      snprintf(why, whylen, "unknown unit '%s' in '%s'; known units: %s", us, q, known_list);
+      return PP_ERR_INPUT;
+    }
+    u += n;
+    int power = 1;
+    if (u < stop && *u == '^') {
+      ++u;
+      int s = +1;
+      if (u < stop && (*u == '-' || *u == '+')) s = *u++ == '-' ? -1 : +1;
+      if (u >= stop || !isdigit((unsigned char)*u)) {
+        snprintf(why, whylen, "'^' in '%s' needs a whole power; write e.g. 'm^3'", q);
+        return PP_ERR_INPUT;
+      }
+      power = 0;
+      while (u < stop && isdigit((unsigned char)*u) && power < 100)
+        power = 10 * power + (*u++ - '0');
+      if (power > 9) {
+        snprintf(why, whylen, "power in '%s' is too large; use powers up to 9", q);
+        return PP_ERR_INPUT;
+      }
+      power *= s;
+    } else if (u < stop && isdigit((unsigned char)*u)) {
+      snprintf(why, whylen, "'%s' has a power without '^'; write e.g. 'kg/m^3'", q);
+      return PP_ERR_INPUT;
+    }
+    /* "%" is a number, not a unit to combine: "50 %" only */
+    if (d->sym[0] == '%') percent = true;
+    if (percent && *any) {
+      snprintf(why, whylen, "'%%' in '%s' must stand alone; write e.g. '50 %%'", q);
+      return PP_ERR_INPUT;
+    }
+    *any = true;
+    power *= sign;
+    /* Prefixes below 1 divide by their exact inverse, so "2 mm" is the double nearest 0.002
+     * (2 * 1e-3 would be 0.0020000000000000000416 and "300 mm" 0.30000000000000004). */
+    if (d->factor >= 1.0) {
+      if (power > 0)
+        *mul *= pow(d->factor, power);
+      else
+        *div *= pow(d->factor, -power);
+    } else {
+      double inv = round(1.0 / d->factor);
+      if (power > 0)
+        *div *= pow(inv, power);
+      else
+        *mul *= pow(inv, -power);
+    }
+    /* exponents add up; they are checked for sanity after the loop */
+    e[0] += power * d->dim.kg;
+    e[1] += power * d->dim.m;
+    e[2] += power * d->dim.s;
+    e[3] += power * d->dim.K;
+    /* separator: '*', '/', or blank (product); anything else is junk */
+    while (u < stop && (*u == ' ' || *u == '\t')) ++u;
+    sign = +1;
+    if (u < stop && (*u == '*' || *u == '/')) {
+      char op = *u++;
+      sign = op == '/' ? -1 : +1;
+      while (u < stop && (*u == ' ' || *u == '\t')) ++u;
+      if (u >= stop) {
+        snprintf(why, whylen, "unit in '%s' ends with '%c'; %s", q, op, fix);
+        return PP_ERR_INPUT;
+      }
+    }
+    if (percent && u < stop) {
+      snprintf(why, whylen, "'%%' in '%s' must stand alone; write e.g. '50 %%'", q);
+      return PP_ERR_INPUT;
+    }
+  }
+  return 0;
+}
+
 /* Phases: trim; the number; the unit terms accumulating a multiplier, a divisor and the
  * exponent vector; the dimension check; the SI value (checked finite again: "1e308 km"). */
 int pp_units_parse(const char *text, pp_dim want, double *si, char *why, size_t whylen) {
@@ -241,88 +331,8 @@ int pp_units_parse(const char *text, pp_dim want, double *si, char *why, size_t 
   while (u < stop && (*u == ' ' || *u == '\t')) ++u;
   double mul = 1.0, div = 1.0;
   int e[4] = {0, 0, 0, 0};
-  bool any = false, percent = false;
-  int sign = +1;
-  while (u < stop) {
-    /* one term: symbol, optional ^power */
-    size_t n = symbol_len(u);
-    if (n == 0 || u + n > stop) {
-      snprintf(why, whylen, "unexpected '%c' in '%s'; %s", *u, q, fix);
-      return PP_ERR_INPUT;
-    }
-    const unit_def *d = unit_lookup(u, n);
-    if (!d) {
-      char us[64];
-      quote(us, sizeof us, u, n);
-      snprintf(why, whylen, "unknown unit '%s' in '%s'; known units: %s", us, q, known_list);
-      return PP_ERR_INPUT;
-    }
-    u += n;
-    int power = 1;
-    if (u < stop && *u == '^') {
-      ++u;
-      int s = +1;
-      if (u < stop && (*u == '-' || *u == '+')) s = *u++ == '-' ? -1 : +1;
-      if (u >= stop || !isdigit((unsigned char)*u)) {
-        snprintf(why, whylen, "'^' in '%s' needs a whole power; write e.g. 'm^3'", q);
-        return PP_ERR_INPUT;
-      }
-      power = 0;
-      while (u < stop && isdigit((unsigned char)*u) && power < 100)
-        power = 10 * power + (*u++ - '0');
-      if (power > 9) {
-        snprintf(why, whylen, "power in '%s' is too large; use powers up to 9", q);
-        return PP_ERR_INPUT;
-      }
-      power *= s;
-    } else if (u < stop && isdigit((unsigned char)*u)) {
-      snprintf(why, whylen, "'%s' has a power without '^'; write e.g. 'kg/m^3'", q);
-      return PP_ERR_INPUT;
-    }
-    /* "%" is a number, not a unit to combine: "50 %" only */
-    if (d->sym[0] == '%') percent = true;
-    if (percent && any) {
-      snprintf(why, whylen, "'%%' in '%s' must stand alone; write e.g. '50 %%'", q);
-      return PP_ERR_INPUT;
-    }
-    any = true;
-    power *= sign;
-    /* Prefixes below 1 divide by their exact inverse, so "2 mm" is the double nearest 0.002
-     * (2 * 1e-3 would be 0.0020000000000000000416 and "300 mm" 0.30000000000000004). */
-    if (d->factor >= 1.0) {
-      if (power > 0)
-        mul *= pow(d->factor, power);
-      else
-        div *= pow(d->factor, -power);
-    } else {
-      double inv = round(1.0 / d->factor);
-      if (power > 0)
-        div *= pow(inv, power);
-      else
-        mul *= pow(inv, -power);
-    }
-    /* exponents add up; they are checked for sanity after the loop */
-    e[0] += power * d->dim.kg;
-    e[1] += power * d->dim.m;
-    e[2] += power * d->dim.s;
-    e[3] += power * d->dim.K;
-    /* separator: '*', '/', or blank (product); anything else is junk */
-    while (u < stop && (*u == ' ' || *u == '\t')) ++u;
-    sign = +1;
-    if (u < stop && (*u == '*' || *u == '/')) {
-      char op = *u++;
-      sign = op == '/' ? -1 : +1;
-      while (u < stop && (*u == ' ' || *u == '\t')) ++u;
-      if (u >= stop) {
-        snprintf(why, whylen, "unit in '%s' ends with '%c'; %s", q, op, fix);
-        return PP_ERR_INPUT;
-      }
-    }
-    if (percent && u < stop) {
-      snprintf(why, whylen, "'%%' in '%s' must stand alone; write e.g. '50 %%'", q);
-      return PP_ERR_INPUT;
-    }
-  }
+  bool any = false;
+  if (parse_unit(u, stop, q, fix, &mul, &div, e, &any, why, whylen) != 0) return PP_ERR_INPUT;
   /* --- no unit: the number is SI, whatever the dimension */
   if (!any) {
     *si = v;
