@@ -9,7 +9,9 @@
  *     at step 50, so steps 51..60 are written and lost); `run --restart` continues it.  The
  *     checkpoints every 25 steps are sync points, so B must equal A bitwise: every
  *     fields_*.vtu file byte for byte, and history.csv byte for byte except the wall_s
- *     column (the clock).  The lost rows must not appear twice.
+ *     column (the clock).  The lost rows must not appear twice.  The clock carries on
+ *     across the restart: wall_s never falls from one row to the next, and summary.json's
+ *     total is at least the sum of its phases (which carry on from the checkpoint).
  *  3. Run C gets SIGTERM mid-way: it must finish its step, write a checkpoint, say so in
  *     one line and exit with 128 + 15; `--restart` then completes it, with
  *     `solver.factor_precision=double` (a restart may change it).  That checkpoint is not a
@@ -187,6 +189,35 @@ static int steps_once(const char *dir, int n) {
   return ok && expect == n + 1;
 }
 
+/* wall_s (the 10th column) never falls from one row of DIR/history.csv to the next. */
+static int clock_rises(const char *dir) {
+  char path[800];
+  snprintf(path, sizeof path, "%s/history.csv", dir);
+  FILE *f = fopen(path, "r");
+  if (!f) return 0;
+  char line[4096];
+  double prev = -1;
+  int ok = fgets(line, sizeof line, f) != NULL; /* the header */
+  while (ok && fgets(line, sizeof line, f)) {
+    const char *c = line;
+    for (int k = 0; k < 9 && c; ++k) c = strchr(c, ',') ? strchr(c, ',') + 1 : NULL;
+    double w = c ? atof(c) : -1;
+    if (!c || w < prev) ok = 0;
+    prev = w;
+  }
+  fclose(f);
+  return ok;
+}
+
+/* The number after "KEY": in summary.json's "wall_s" object, or -1. */
+static double wall_phase(const char *summary, const char *key) {
+  const char *w = summary ? strstr(summary, "\"wall_s\"") : NULL;
+  char k[64];
+  snprintf(k, sizeof k, "\"%s\":", key);
+  const char *p = w ? strstr(w, k) : NULL;
+  return p ? atof(p + strlen(k)) : -1;
+}
+
 static void sleep_ms(int ms) {
   struct timespec ts = {0, ms * 1000000L};
   nanosleep(&ts, NULL);
@@ -237,6 +268,20 @@ int main(int argc, char **argv) {
   char *ha = history_without_clock(A), *hb = history_without_clock(B);
   CHECK(ha && hb && strcmp(ha, hb) == 0, "history.csv of the restarted run differs");
   CHECK(steps_once(B, 300), "restarted history does not number its steps 1..300 once");
+  CHECK(clock_rises(B), "wall_s of %s/history.csv falls across the restart", B);
+  {
+    snprintf(path, sizeof path, "%s/summary.json", B);
+    char *sum = slurp(path, NULL);
+    static const char *const phases[] = {"assembly", "factorisation", "solve", "kernels",
+                                         "flow", "output"};
+    double parts = 0;
+    for (int k = 0; k < 6; ++k) parts += wall_phase(sum, phases[k]);
+    const double total = wall_phase(sum, "total");
+    printf("restarted run B: phases %.3f s, total %.3f s\n", parts, total);
+    CHECK(total > 0 && parts > 0 && parts <= total, "summary.json of B: phases %.3f s > total %.3f s",
+          parts, total);
+    free(sum);
+  }
   free(ha);
   free(hb);
 

@@ -53,6 +53,9 @@ typedef struct {
   double t_end;       /**< simulated time reached, s */
   double damage_max;
   int64_t cracks;     /**< cracks at the end (pp_solid_cracks; 0 without fracture) */
+  /** Wall seconds per phase.  A restarted run carries them on from its checkpoint, and
+   *  wall_total with them: the run's wall so far, its earlier processes included up to the
+   *  checkpoint it continued from (history.csv's wall_s counts the same way). */
   double wall_total, wall_assembly, wall_factorise, wall_solve, wall_residual, wall_output;
   int outputs;        /**< field files written */
   int started;        /**< the output folder was created and files written */

@@ -365,7 +365,9 @@ static int cmd_run(const options *o) {
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, NULL);
   sigaction(SIGTERM, &sa, NULL);
+  const double run0 = pp_wtime();
   int run_rc = pp_run(s, m, dir, &ro, &res);
+  const double run_wall = pp_wtime() - run0;
   pp_checkpoint_free(&ck);
   if (run_rc < 0 && !res.started) { /* nothing written: a scene or set-up error */
     rc = run_rc;
@@ -375,7 +377,9 @@ static int cmd_run(const options *o) {
   if (run_rc < 0) snprintf(reason, sizeof reason, "%s", pp_error_message());
   /* the summary is written whether or not the run completed; when the run failed, its
    * error is the one reported (a full disk fails the summary too) */
-  summary = summary_text(s, m, &res, pp_wtime() - t0);
+  /* the run's wall (its earlier processes included, as its phase times are) and this
+   * process's own before and after it (loading, the model) */
+  summary = summary_text(s, m, &res, res.wall_total + (pp_wtime() - t0 - run_wall));
   snprintf(buf, sizeof buf, "%s/summary.json", dir);
   int sum_rc = summary ? pp_output_text(buf, summary) : PP_ERR_NOMEM;
   if (run_rc >= 0 && sum_rc < 0) {

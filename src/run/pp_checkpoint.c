@@ -132,6 +132,7 @@ int write_checkpoint(run *r, int exact) {
   cr->hist_bytes = r->hist ? ftell(r->hist) : 0;
   cr->probe_bytes = r->probes ? ftell(r->probes) : 0;
   pp_run_result res = *r->res;
+  res.wall_total = run_wall(r); /* so far: a restart carries on from it */
   pp_state_part pt[PP_STATE_MAX_PARTS];
   int np = state_parts(r, cr, &res, pt);
   ckpt_path(r, path, sizeof path);
@@ -199,6 +200,7 @@ int restore_checkpoint(run *r, const pp_checkpoint *ck) {
   int np = state_parts(r, cr, &res, pt);
   PP_CALL(pp_checkpoint_restore(ck, pt, np));
   *r->res = res;
+  r->lp.wall_before = res.wall_total;
   RUN_SCALARS(FROM_CK)
   r->dt = cr->newmark_dt;
   r->ncv = (size_t)cr->ncv;

@@ -56,7 +56,7 @@ static void region_reaction(const run *r, int g, double *react, double *disp) {
 }
 
 int write_history(run *r, int its, int resolves, int64_t broken, double dmax, double h) {
-  const double wall = pp_wtime() - r->lp.w0;
+  const double wall = run_wall(r);
   fprintf(r->hist, "%lld,%.17g,%.17g,%d,%d,%d,%lld,%.17g,%.17g,%.6f", (long long)r->lp.step,
           r->lp.t, h, its, r->flow_its, resolves, (long long)broken, dmax, r->water_mass, wall);
   if (cracks_on(r)) fprintf(r->hist, ",%lld", (long long)r->res->cracks);
@@ -293,13 +293,32 @@ void count_cracks(run *r) {
                                    (pp_idx *)r->work);
 }
 
-/* The progress line, every 2 s of wall at most (not with --quiet). */
+/* Record the pace: the wall clock `now` at the current time (pp_run's first call: the start). */
+void pace_sample(run *r, double now) {
+  pp_loop *lp = &r->lp;
+  lp->pace_wall[lp->pace_at] = now, lp->pace_t[lp->pace_at] = lp->t;
+  lp->pace_at = (lp->pace_at + 1) % RATE_STEPS;
+  if (lp->pace_n < RATE_STEPS) ++lp->pace_n;
+}
+
+/* Wall seconds of the whole run so far, the processes before a restart included. */
+double run_wall(const run *r) { return r->lp.wall_before + (pp_wtime() - r->lp.w0); }
+
+/* The progress line, every 2 s of wall at most (not with --quiet).  Its ETA is the time left
+ * at the pace of the last RATE_STEPS accepted steps, re-solves and failed tries included (the
+ * run's average pace since its start hid a cracking bar's cascades behind its cheap first
+ * hour: "ETA 6 s" with ten minutes left). */
 void report_progress(run *r, double h, int its, double dmax) {
+  pp_loop *lp = &r->lp;
   const double now = pp_wtime();
-  if (r->quiet || now - r->lp.last_report <= 2.0) return;
-  const double t = r->lp.t, eta = (now - r->lp.w0) / t * (r->s->time.end - t);
+  const int oldest = lp->pace_n < RATE_STEPS ? 0 : lp->pace_at;
+  const double w_old = lp->pace_wall[oldest], t_old = lp->pace_t[oldest];
+  pace_sample(r, now);
+  if (r->quiet || now - lp->last_report <= 2.0) return;
+  const double t = lp->t, span = t - t_old;
+  const double eta = span > 0 ? (now - w_old) / span * (r->s->time.end - t) : 0.0;
   fprintf(stderr, "periporo: t = %.6g s  step %lld  dt %.3g s  newton %d  broken %lld  "
                   "damage %.3f  ETA %.0f s\n",
           t, (long long)r->lp.step, h, its, (long long)(r->solid ? r->solid->nbroken : 0), dmax, eta);
-  r->lp.last_report = now;
+  lp->last_report = now;
 }

@@ -24,6 +24,8 @@
 #include "periporo/solid.h"
 #include "periporo/stepper.h"
 
+#define RATE_STEPS 32 /* accepted steps over which the progress line measures the pace */
+
 /* What the step loop carries from step to step (a checkpoint holds it). */
 typedef struct {
   double t;       /* time of the accepted state */
@@ -34,6 +36,10 @@ typedef struct {
   int cuts;       /* halvings not yet grown back */
   int cascade_cuts; /* halvings in a row that a breakage cascade caused */
   double w0, last_report, last_ckpt; /* wall clock: start, last progress line, checkpoint */
+  double wall_before; /* wall seconds of the run's earlier processes, up to the checkpoint */
+  /* the progress line's pace: (wall, t) of the last RATE_STEPS accepted steps */
+  double pace_wall[RATE_STEPS], pace_t[RATE_STEPS];
+  int pace_n, pace_at;
   double fscale;  /* force scale of the convergence test (force_scale) */
   double tiny;    /* time tolerance: 1e-9 of the scene's step */
   int debug_steps; /* PERIPORO_DEBUG_STEPS: say why steps are cut */
@@ -125,6 +131,8 @@ int write_probes(run *r, double t);
 int write_curves(run *r);
 void count_cracks(run *r);
 void report_progress(run *r, double h, int its, double dmax);
+double run_wall(const run *r);
+void pace_sample(run *r, double now);
 
 /* pp_checkpoint.c */
 int write_checkpoint(run *r, int exact);

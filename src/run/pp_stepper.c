@@ -282,7 +282,7 @@ static void collect_result(run *r) {
     res->flow_factorisations = fst.factorisations;
     res->wall_flow = fst.t_solve;
   }
-  res->wall_total = pp_wtime() - r->lp.w0;
+  res->wall_total = run_wall(r);
 }
 
 int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_opts *opts,
@@ -308,6 +308,7 @@ int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_o
   lp->fscale = force_scale(r);
   lp->tiny = 1e-9 * s->time.step;
   lp->debug_steps = getenv("PERIPORO_DEBUG_STEPS") != NULL;
+  pace_sample(r, pp_wtime());
   while (lp->t < s->time.end - lp->tiny && (!opts || !opts->max_steps || lp->step < opts->max_steps)) {
     int shortened = 0, its = 0, resolves = 0;
     const double target = step_target(r, &shortened), h = target - lp->t;
