@@ -4,7 +4,9 @@
  *
  * Reference: on a small lattice, mark every DOF pair (r, c) with r ≤ c whose points are
  * within one or two bond steps in a dense boolean matrix (built by squaring the adjacency),
- * with some points fully or partly constrained, and count the marks.
+ * with some points fully or partly constrained, and count the marks.  The point pattern
+ * (pp_csr_upper_pattern) of the points with unknowns must hold exactly the marks between
+ * them, renumbered in point order, each row ascending from its diagonal.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -52,6 +54,28 @@ static void predict_case(int dim, int hops) {
       if (R[(size_t)i * n + k]) ref += ndof[i] * ndof[k];
   }
   CHECK_EQ(pred, ref);
+  /* the point pattern, entry by entry */
+  pp_csr P;
+  CHECK(pp_csr_upper_pattern(n, b->ptr, b->j, ndof, hops, &P) == 0, "point pattern");
+  CHECK(pp_csr_check(&P, true) == 0, "the point pattern is not a valid CSR with diagonals");
+  pp_idx *id = malloc((size_t)n * sizeof *id), m = 0;
+  for (pp_idx i = 0; i < n; ++i) id[i] = ndof[i] ? m++ : -1;
+  CHECK_EQ(P.nrows, m);
+  int64_t bad = 0;
+  for (pp_idx i = 0; i < n && P.nrows == m; ++i) {
+    if (id[i] < 0) continue;
+    int64_t at = P.ptr[id[i]];
+    for (pp_idx k = 0; k < n; ++k) {
+      if (id[k] < id[i] || !(k == i || R[(size_t)i * n + k])) continue;
+      bad += at >= P.ptr[id[i] + 1] || P.col[at] != id[k];
+      ++at;
+    }
+    bad += at != P.ptr[id[i] + 1];
+  }
+  CHECK(bad == 0, "%d-hop point pattern (%dD): %lld rows or entries differ from the dense one",
+        hops, dim, (long long)bad);
+  free(id);
+  pp_csr_free(&P);
   free(A);
   free(R);
   free(ndof);

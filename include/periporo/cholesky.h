@@ -88,6 +88,12 @@ int pp_chol_analyse(pp_chol *c, const pp_csr *a);
 int pp_chol_fill_order(const pp_csr *a, pp_idx *perm, const char **name);
 
 /**
+ * The factor that pp_chol_fill_order's order gives `a` (upper pattern): its nonzeros (the
+ * diagonal included) and flops, from the symbolic analysis alone (nothing is factorised).
+ */
+int pp_chol_predict(const pp_csr *a, int64_t *nnz_factor, double *flops);
+
+/**
  * Later analyses keep the matrix's own order (natural ordering, not postordered): for a
  * matrix already numbered in a fill-reducing, postordered order (pp_chol_fill_order).
  * CHOLMOD then factorises the caller's matrix in place; with any other order it builds a

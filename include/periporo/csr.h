@@ -52,6 +52,16 @@ int pp_csr_check(const pp_csr *a, bool need_diag);
 int pp_csr_predict_upper(pp_idx n, const int64_t *ptr, const pp_idx *adj, const uint8_t *ndof,
                          int hops, int64_t *nnz);
 
+/**
+ * The upper-triangle pattern (diagonal included, columns ascending) of the nodes with
+ * ndof[i] > 0, renumbered 0, 1, ... in node order, each coupled to those within `hops` (1 or
+ * 2) graph steps through any node: the point pattern whose fill-reducing order the mechanics
+ * (2 hops) and the flow (1 hop) factorise in.  Values are NULL.
+ * @param[out] out  the pattern (pp_csr_free)
+ */
+int pp_csr_upper_pattern(pp_idx n, const int64_t *ptr, const pp_idx *adj, const uint8_t *ndof,
+                         int hops, pp_csr *out);
+
 /** Free the arrays of a CSR and zero it; accepts NULL. */
 void pp_csr_free(pp_csr *a);
 

@@ -12,8 +12,12 @@
  * upper triangle (diagonal included) handed to the Cholesky factorisation: the LPS tangent
  * couples points within two bond steps (neighbours of neighbours), the flow matrix within
  * one.  `memory_bytes` counts points, bonds, both matrices (values, columns, offsets) and
- * the solver vectors; it does not include the Cholesky factors, which only the symbolic
- * analysis can size.
+ * the solver vectors.  The Cholesky factors are sized by the symbolic analysis of the point
+ * pattern in the order the solvers factorise in (pp_csr_upper_pattern, pp_chol_predict): the
+ * mechanics' d unknowns per point make each point entry of the factor a d × d block, so its
+ * nonzeros are d² (L_p − m) + m d(d + 1)/2 for a point factor of L_p nonzeros over m points
+ * (an upper bound where a region prescribes some of a point's components) and its flops d³
+ * times the point factor's; the flow factor is the point factor of its 1-hop pattern.
  *
  * Thread-safety: read-only after build.
  */
@@ -40,6 +44,11 @@ typedef struct {
   int64_t nnz_mechanics;  /**< predicted upper-triangle nonzeros of the tangent */
   int64_t nnz_flow;       /**< predicted upper-triangle nonzeros of the flow matrix */
   int64_t memory_bytes;   /**< predicted memory without the Cholesky factors */
+  int64_t nnz_factor_mechanics; /**< predicted nonzeros of the tangent's Cholesky factor */
+  int64_t nnz_factor_flow;      /**< ... of the flow matrix's */
+  double flops_factor_mechanics, flops_factor_flow; /**< predicted flops per factorisation */
+  int64_t memory_factors_bytes; /**< the factors' values and indices */
+  int64_t memory_total_bytes;   /**< what a run needs: memory_bytes, the factors, the program */
   double bytes_per_bond;  /**< bond topology storage */
   double time_points_s, time_cells_s, time_bonds_s, time_predict_s; /**< wall time per phase */
 } pp_model_sizes;

@@ -21,6 +21,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #ifdef _OPENMP
@@ -190,7 +191,12 @@ static void print_sizes_text(const pp_scene *s, const pp_model_sizes *z) {
          (long long)z->dofs_flow);
   printf("nonzeros         mechanics %lld, flow %lld (upper triangles)\n",
          (long long)z->nnz_mechanics, (long long)z->nnz_flow);
-  printf("memory           %.1f MB (without Cholesky factors)\n", (double)z->memory_bytes / 1e6);
+  printf("factors          mechanics %lld nonzeros (%.3g GFlop), flow %lld (%.3g GFlop)\n",
+         (long long)z->nnz_factor_mechanics, 1e-9 * z->flops_factor_mechanics,
+         (long long)z->nnz_factor_flow, 1e-9 * z->flops_factor_flow);
+  printf("memory           %.1f MB: %.1f MB points, bonds, matrices and vectors, %.1f MB factors\n",
+         (double)z->memory_total_bytes / 1e6, (double)z->memory_bytes / 1e6,
+         (double)z->memory_factors_bytes / 1e6);
   printf("model built in   %.3f s (points %.3f, cells %.3f, bonds %.3f, prediction %.3f) on %d "
          "threads\n",
          z->time_points_s + z->time_cells_s + z->time_bonds_s + z->time_predict_s,
@@ -216,6 +222,18 @@ static void sizes_json(pp_json *j, const pp_model_sizes *z) {
   pp_json_int(j, z->nnz_flow);
   pp_json_key(j, "memory_bytes");
   pp_json_int(j, z->memory_bytes);
+  pp_json_key(j, "nnz_factor_mechanics");
+  pp_json_int(j, z->nnz_factor_mechanics);
+  pp_json_key(j, "nnz_factor_flow");
+  pp_json_int(j, z->nnz_factor_flow);
+  pp_json_key(j, "flops_factor_mechanics");
+  pp_json_num(j, z->flops_factor_mechanics);
+  pp_json_key(j, "flops_factor_flow");
+  pp_json_num(j, z->flops_factor_flow);
+  pp_json_key(j, "memory_factors_bytes");
+  pp_json_int(j, z->memory_factors_bytes);
+  pp_json_key(j, "memory_total_bytes");
+  pp_json_int(j, z->memory_total_bytes);
 }
 
 static int cmd_check(const options *o) {
@@ -330,6 +348,51 @@ static char *summary_text(const pp_scene *s, const pp_model *m, const pp_run_res
   return copy;
 }
 
+/* The memory a run may use, bytes, and what says so: PERIPORO_MEMORY_LIMIT (a number of
+ * bytes, or with k, M or G: 1e3, 1e6, 1e9), else the machine's physical memory; never more
+ * than the process's address-space limit (ulimit -v). */
+static int memory_limit(double *bytes, const char **from) {
+  const char *env = getenv("PERIPORO_MEMORY_LIMIT");
+  *bytes = (double)sysconf(_SC_PHYS_PAGES) * (double)sysconf(_SC_PAGESIZE);
+  *from = "this machine has";
+  if (env) {
+    char *end = NULL;
+    double v = strtod(env, &end);
+    const char *units = "kMG";
+    const char *u = end && *end ? strchr(units, *end) : NULL;
+    if (u) v *= u == units ? 1e3 : u == units + 1 ? 1e6 : 1e9, ++end;
+    PP_CHECK(end != env && *end == '\0' && v > 0, PP_ERR_INPUT,
+             "PERIPORO_MEMORY_LIMIT='%.40s' is not a memory size; write bytes, e.g. 8G or "
+             "500M, or unset it to use the machine's memory", env);
+    *bytes = v;
+    *from = "PERIPORO_MEMORY_LIMIT allows";
+  }
+  struct rlimit rl;
+  if (getrlimit(RLIMIT_AS, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY &&
+      (double)rl.rlim_cur < *bytes) {
+    *bytes = (double)rl.rlim_cur;
+    *from = "the address-space limit (ulimit -v) allows";
+  }
+  return 0;
+}
+
+/* A run whose predicted memory (check's, factors included) exceeds what it may use is
+ * refused before anything is allocated for it or written. */
+static int check_memory(const pp_scene *s, const pp_model_sizes *z) {
+  double limit = 0;
+  const char *from = "";
+  PP_CALL(memory_limit(&limit, &from));
+  if ((double)z->memory_total_bytes <= limit) return 0;
+  return pp_error_set(PP_ERR_NOMEM, __FILE__, __LINE__, __func__,
+                      "%s: the run needs about %.3g GB (%.3g GB of points, bonds, matrices and "
+                      "vectors; %.3g GB of Cholesky factors, %.3g and %.3g nonzeros), more than "
+                      "the %.3g GB %s; increase discretization.spacing, or run where more "
+                      "memory is free ('periporo check' prints the sizes)",
+                      s->path, 1e-9 * (double)z->memory_total_bytes, 1e-9 * (double)z->memory_bytes,
+                      1e-9 * (double)z->memory_factors_bytes, (double)z->nnz_factor_mechanics,
+                      (double)z->nnz_factor_flow, 1e-9 * limit, from);
+}
+
 static int cmd_run(const options *o) {
   char buf[1200], dir[1100];
   const char *scene = o->scene ? o->scene : default_scene(buf, sizeof buf);
@@ -351,6 +414,7 @@ static int cmd_run(const options *o) {
             (long long)m->sizes.dofs_flow,
             m->sizes.time_points_s + m->sizes.time_cells_s + m->sizes.time_bonds_s,
             threads_in_use(), threads_in_use() == 1 ? "" : "s");
+  PP_TRY(rc, check_memory(s, &m->sizes));
   snprintf(dir, sizeof dir, "%s",
            o->restart ? o->restart : o->outdir ? o->outdir : s->output.directory);
   if (o->restart) {

@@ -6,8 +6,17 @@
 #include <stdio.h>
 #include <stdlib.h>
 
+#include "periporo/cholesky.h"
 #include "periporo/csr.h"
 #include "periporo/error.h"
+
+/* Bytes a factor nonzero costs: its value, with the explicit zeros of CHOLMOD's relaxed
+ * supernodes (18-31 % more values than nonzeros on the shipped scenes: 92.1 M values for
+ * 78.0 M nonzeros, the bar at 2 mm) and its row indices (under 1 %). */
+#define FACTOR_BYTES 10.0
+/* The program with its libraries, before any model: the peak of the drying column's run
+ * (9.5 MB: OpenBLAS, cairo, fontconfig, CHOLMOD's workspace). */
+#define PROCESS_BYTES 10000000
 
 void pp_model_destroy(pp_model **pm) {
   if (!pm || !*pm) return;
@@ -56,6 +65,23 @@ static int count_dofs(pp_model *m) {
   return 0;
 }
 
+/* The factor of the point pattern within `hops` of the points with unknowns (ndof), expanded
+ * to d × d blocks (d = 1: the scalar flow). */
+static int predict_factor(const pp_bonds *b, const uint8_t *ndof, int hops, int d, int64_t *nnz,
+                          double *flops) {
+  pp_csr P;
+  PP_CALL(pp_csr_upper_pattern(b->n, b->ptr, b->j, ndof, hops, &P));
+  int64_t lnz = 0;
+  double fl = 0;
+  const int rc = P.nrows > 0 ? pp_chol_predict(&P, &lnz, &fl) : 0;
+  const int64_t m = P.nrows;
+  pp_csr_free(&P);
+  PP_CALL(rc);
+  *nnz = (int64_t)d * d * (lnz - m) + m * d * (d + 1) / 2;
+  *flops = (double)d * d * d * fl;
+  return 0;
+}
+
 /* The flow graph joins porous points only: drop bonds to non-porous partners by giving
  * them no unknowns (ndof_flow = 0), which the predictor already skips. */
 static int predict(pp_model *m) {
@@ -76,6 +102,16 @@ static int predict(pp_model *m) {
   mem += m->sizes.nnz_flow * per_nz + (m->sizes.dofs_flow + 1) * 8;
   mem += 8 * (int64_t)sizeof(double) * (m->sizes.dofs_mechanics + m->sizes.dofs_flow);
   m->sizes.memory_bytes = mem;
+  /* the factors: 8 bytes a value, and the supernodal factor's row indices and padding */
+  if (m->ndof_mech)
+    PP_CALL(predict_factor(b, m->ndof_mech, 2, m->scene->dim, &m->sizes.nnz_factor_mechanics,
+                           &m->sizes.flops_factor_mechanics));
+  if (m->ndof_flow)
+    PP_CALL(predict_factor(b, m->ndof_flow, 1, 1, &m->sizes.nnz_factor_flow,
+                           &m->sizes.flops_factor_flow));
+  m->sizes.memory_factors_bytes =
+      (int64_t)(FACTOR_BYTES * (double)(m->sizes.nnz_factor_mechanics + m->sizes.nnz_factor_flow));
+  m->sizes.memory_total_bytes = PROCESS_BYTES + mem + m->sizes.memory_factors_bytes;
   return 0;
 }
 

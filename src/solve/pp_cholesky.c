@@ -245,18 +245,31 @@ void pp_chol_keep_order(pp_chol *c, const char *name) {
   c->kept = name ? name : "natural";
 }
 
-int pp_chol_fill_order(const pp_csr *a, pp_idx *perm, const char **name) {
+/* The symbolic analysis of a pattern alone: its order (perm, name) and the factor it leads
+ * to (nonzeros, flops); any output may be NULL. */
+static int analyse_pattern(const pp_csr *a, pp_idx *perm, const char **name, int64_t *lnz,
+                           double *flops) {
   pp_chol *c = NULL;
   int rc = 0;
   PP_CALL(pp_chol_create(&c));
-  c->cm.supernodal = CHOLMOD_SIMPLICIAL; /* the order is all we need: skip supernodes */
+  c->cm.supernodal = CHOLMOD_SIMPLICIAL; /* the order and the counts are all we need */
   PP_TRY(rc, pp_chol_analyse(c, a));
   const int *lp = c->L->Perm;
-  for (pp_idx k = 0; k < a->nrows; ++k) perm[k] = lp ? lp[k] : k;
+  for (pp_idx k = 0; perm && k < a->nrows; ++k) perm[k] = lp ? lp[k] : k;
   if (name) *name = c->st.ordering;
+  if (lnz) *lnz = c->st.nnz_factor;
+  if (flops) *flops = c->st.flops_factor;
 fail:
   pp_chol_destroy(&c);
   return rc;
+}
+
+int pp_chol_fill_order(const pp_csr *a, pp_idx *perm, const char **name) {
+  return analyse_pattern(a, perm, name, NULL, NULL);
+}
+
+int pp_chol_predict(const pp_csr *a, int64_t *nnz_factor, double *flops) {
+  return analyse_pattern(a, NULL, NULL, nnz_factor, flops);
 }
 
 void pp_chol_destroy(pp_chol **pc) {
