@@ -192,6 +192,8 @@ static const bad_row rows[] = {
      "bad.yaml:7:49:", "'cubic' is not allowed; use one of: none, linear"},
     {"enum: coupling", GOOD2 "solver: {coupling: loose}\n",
      "bad.yaml:12:20:", "use one of: fixed_stress, paper, iterated"},
+    {"enum: cascade", GOOD2 "solver: {cascade: fast}\n",
+     "bad.yaml:12:19:", "'fast' is not allowed; use one of: strict, inside"},
     /* --- contradictions: reported at the later key, citing the earlier one */
     {"critical_stretch and fracture_energy",
      FHEAD DISC FMAT "  fracture: {critical_stretch: 0.01, fracture_energy: 10 J/m^2}\n" TIME,
@@ -368,7 +370,7 @@ static const char bar3d[] =
     "    velocity: [null, 1 mm/s, null]\n"
     "    unbreakable: 4 mm\n"
     "time: {end: 6 hr, step: 1 s}\n"
-    "solver: {coupling: iterated}\n"
+    "solver: {coupling: iterated, cascade: inside}\n"
     "output: {times: [1 hr, 6 hr], pictures: false}\n"
     "probes:\n"
     "  mid: {point: [150 mm, 15 mm, 6 mm]}\n"
@@ -411,6 +413,7 @@ static void check_good_2d(void) {
   CHECK_NEAR(s->time.end, 1, 0);
   CHECK_NEAR(s->time.step, 0.1, 0);
   CHECK(s->solver.coupling == PP_COUPLING_FIXED_STRESS, "coupling default");
+  CHECK(s->solver.cascade == PP_CASCADE_STRICT, "cascade default");
   CHECK_EQ(s->output.ntimes, 1);
   CHECK_NEAR(s->output.times[0], 1, 0);
   CHECK(!strcmp(s->output.directory, "results/t"), "directory %s", s->output.directory);
@@ -481,6 +484,7 @@ static void check_good_3d(pp_scene *s) {
   CHECK_NEAR(s->time.end, 21600, 0);
   CHECK_NEAR(s->time.step, 1, 0);
   CHECK(s->solver.coupling == PP_COUPLING_ITERATED, "iterated");
+  CHECK(s->solver.cascade == PP_CASCADE_INSIDE, "cascade inside");
   CHECK_EQ(s->output.ntimes, 2);
   CHECK_NEAR(s->output.times[0], 3600, 0);
   CHECK(!s->output.pictures, "pictures off");
@@ -498,6 +502,7 @@ static void check_good_3d(pp_scene *s) {
     CHECK_CONTAINS(j, "\"velocity\":[null,0.001,null]");
     CHECK_CONTAINS(j, "\"fracture_energy\":10");
     CHECK_CONTAINS(j, "\"coupling\":\"iterated\"");
+    CHECK_CONTAINS(j, "\"cascade\":\"inside\"");
     CHECK_CONTAINS(j, "\"times\":[3600,21600]");
   }
   free(j);

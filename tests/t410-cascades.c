@@ -29,6 +29,15 @@
  * in a step ending at the same time (measured: 2450 s in both), and break the same bonds in
  * all (2,284 in 128 re-solves in both; compared to 1 %: the halved path breaks them in
  * other steps); the second without a cut.
+ *
+ * Third, `solver.cascade: inside` (bonds checked after every Newton iteration of a cascade)
+ * on the adaptive scene: its cascade is followed as one snap-back in a step that ends within
+ * 1 ms of strict's (inside its 5 ms step), its peak reaction within 1 % of strict's, its Newton
+ * iterations no more than strict's (measured 296 against 310), and its bonds within 10 % of
+ * strict's.  Not the same bonds: a bond checked on a state one inexact iteration from
+ * equilibrium can break where the converged state would have held it (measured 2,342
+ * against 2,224, +5.3 %, in 543 steps against 386; strict itself gives 2,224 at
+ * bonds_per_step 300, 400 and 500 and at cascade_tolerance 1e-5).
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -113,6 +122,30 @@ static void follow_below_min_step(void) {
          "none\n", ta, ra, rb, ba, bb, summary("halved", "step_cuts"));
 }
 
+/* The inside mode against strict's run `a` of the adaptive scene. */
+static void inside_mode(const hist *a, double strict_bonds) {
+  static hist c;
+  CHECK_EQ(run("inside", ADAPTIVE "--set solver.cascade=inside"), 0);
+  CHECK(load("inside", &c), "history.csv of the inside run missing or short");
+  CHECK_EQ(summary("inside", "snapbacks"), 1);
+  double ta = 0, tc = 0, pa = 0, pc = 0;
+  most_resolves(a, &ta);
+  most_resolves(&c, &tc);
+  for (int k = 0; k < a->n; ++k) pa = fmax(pa, fabs(a->reaction[k]));
+  for (int k = 0; k < c.n; ++k) pc = fmax(pc, fabs(c.reaction[k]));
+  const double bc = summary("inside", "bonds_broken"), na = summary("loose", "newton_iterations"),
+               nc = summary("inside", "newton_iterations");
+  /* the steps before it differ (the approach target divides by the stretch rate), so its
+   * time agrees to well within its 5 ms step (measured 5.4e-5 s apart), not to the bit */
+  CHECK(fabs(ta - tc) < 1e-3, "snap-back at %.9g s (strict) and %.9g s (inside)", ta, tc);
+  CHECK(fabs(pc - pa) <= 1e-2 * pa, "peak reaction %g (inside) against %g", pc, pa);
+  CHECK(nc <= na, "Newton iterations %g (inside) against %g (strict)", nc, na);
+  CHECK(fabs(bc - strict_bonds) <= 0.1 * strict_bonds, "bonds %g (inside) against %g", bc,
+        strict_bonds);
+  printf("inside: snap-back at %g s as strict, %g bonds against %g, Newton iterations %g "
+         "against %g, %d steps against %d\n", tc, bc, strict_bonds, nc, na, c.n, a->n);
+}
+
 int main(int argc, char **argv) {
   if (argc < 2) {
     fprintf(stderr, "usage: %s PERIPORO_EXE\n", argv[0]);
@@ -149,6 +182,7 @@ int main(int argc, char **argv) {
          "within %.2g, reaction within %.2g of its peak\n",
          a.n, bonds, resolves, ia, ib, dtrel, rdiff / fmax(rmax, 1e-300));
   follow_below_min_step();
+  inside_mode(&a, bonds);
   if (check_failures_ == 0) {
     char cmd[256];
     snprintf(cmd, sizeof cmd, "rm -rf %s", root);

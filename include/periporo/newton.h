@@ -137,6 +137,13 @@ int pp_newton_is_held(const pp_newton *nw, pp_idx i);
  */
 int pp_newton_solve(pp_newton *nw, double *u, double fscale);
 
+/**
+ * As pp_newton_solve, but stop after at most `cap` iterations (cap ≥ 1): a caller that acts
+ * between iterations (breakage inside a cascade) calls it again.
+ * @return 0 converged; 1 not yet converged after `cap` iterations; errors as pp_newton_solve
+ */
+int pp_newton_iterate(pp_newton *nw, double *u, double fscale, int cap);
+
 /** Change the relative residual tolerance of the next solves. */
 void pp_newton_set_tolerance(pp_newton *nw, double rtol);
 

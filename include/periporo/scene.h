@@ -114,6 +114,8 @@ typedef struct {
 typedef enum { PP_STRETCH_KINEMATIC, PP_STRETCH_TOTAL } pp_stretch_kind;
 typedef enum { PP_PARTIAL_NONE, PP_PARTIAL_LINEAR } pp_partial_volume;
 typedef enum { PP_COUPLING_FIXED_STRESS, PP_COUPLING_PAPER, PP_COUPLING_ITERATED } pp_coupling;
+/** How a breakage cascade is re-solved (solver.cascade). */
+typedef enum { PP_CASCADE_STRICT, PP_CASCADE_INSIDE } pp_cascade;
 
 /** A validated scene, all values in SI. */
 typedef struct pp_scene {
@@ -194,6 +196,7 @@ typedef struct pp_scene {
     bool reuse_factor;      /**< CG on the stale factor after breakage, default true */
     int pcg_max_iterations; /**< CG iterations before refactorising, default 40 */
     bool factor_single;     /**< the mechanics and flow factors in single precision, default true */
+    pp_cascade cascade;     /**< default strict */
   } solver;
 
   struct {

@@ -36,8 +36,9 @@ typedef struct {
  * scene without what may change on a restart (the file's path, the output folder, pictures,
  * checkpoint settings, time.end and output.times: a restart may extend a run; the step
  * controls, which follow the fingerprint in plain words so that a restart can say what it
- * changed; and solver.factor_precision, which moves the answer within the solver's tolerance
- * only: its entry is cut from the text hashed).  `steps` gets the step controls. */
+ * changed; solver.factor_precision, which moves the answer within the solver's tolerance
+ * only; and solver.cascade, so that a run may go on with another cascade solver: their
+ * entries are cut from the text hashed).  `steps` gets the step controls. */
 static int fingerprint(const run *r, char *buf, size_t len, char *steps, size_t slen) {
   const pp_scene *s = r->s;
   pp_scene *c = malloc(sizeof *c);
@@ -56,10 +57,10 @@ static int fingerprint(const run *r, char *buf, size_t len, char *steps, size_t 
   char *json = pp_scene_to_json(c);
   free(c);
   PP_CHECK(json != NULL, PP_ERR_NOMEM, "out of memory");
-  static const char fkey[] = ",\"factor_precision\":\"";
-  char *fp = strstr(json, fkey);
-  if (fp) {
-    const char *end = strchr(fp + sizeof fkey - 1, '"'); /* the closing quote of the value */
+  static const char *const cut[] = {",\"factor_precision\":\"", ",\"cascade\":\""};
+  for (int k = 0; k < 2; ++k) {
+    char *fp = strstr(json, cut[k]);
+    const char *end = fp ? strchr(fp + strlen(cut[k]), '"') : NULL; /* the value's closing quote */
     if (end) memmove(fp, end + 1, strlen(end + 1) + 1);
   }
   uint64_t h = 14695981039346656037ull;
@@ -178,7 +179,7 @@ int restore_checkpoint(run *r, const pp_checkpoint *ck) {
                         "%s:1:1: the checkpoint belongs to another scene or version (it says "
                         "'%s'; this run is '%s'); restart with the scene file and --set options "
                         "the run was started with (only time.end, output settings, the step "
-                        "controls and solver.factor_precision may change)",
+                        "controls, solver.factor_precision and solver.cascade may change)",
                         ck->path, ck->fingerprint, fp);
   if (r->steps_changed && !r->quiet)
     fprintf(stderr, "periporo: the checkpoint's %s; this run continues with %s\n",

@@ -60,15 +60,21 @@ static int try_step(run *r, double t, double fscale, int follow_cascade, int *it
     /* while bonds keep breaking, the equilibria in between are solved to the cascade
      * tolerance only: they decide which bonds break next, not the step's answer.  The first
      * that breaks none is finished to the scene's tolerance, and the bonds checked again */
+    /* solver.cascade inside: within a cascade the bonds are checked after every Newton
+     * iteration, not after each re-solve has converged; a state where none breaks is
+     * converged to the cascade tolerance, then finished and checked as in strict */
     const double rtol = r->s->solver.tolerance;
     const double loose_tol = fmax(rtol, r->s->solver.cascade_tolerance);
+    const int inside = r->s->solver.cascade == PP_CASCADE_INSIDE;
     for (int loose = 0; r->solid;) {
       pp_newton_set_tolerance(r->nw, loose ? loose_tol : rtol);
-      int rc = pp_newton_solve(r->nw, r->u, fscale);
+      int rc = inside && loose ? pp_newton_iterate(r->nw, r->u, fscale, 1)
+                               : pp_newton_solve(r->nw, r->u, fscale);
       *its += pp_newton_get_stats(r->nw).iterations;
       if (rc < 0) return rc;
       int64_t nb = break_bonds(r);
       PP_CHECK(nb >= 0, PP_ERR_NOMEM, "out of memory recording broken bonds");
+      if (nb == 0 && rc == 1) continue; /* inside: not converged yet, nothing broke */
       if (nb == 0 && loose) {
         loose = 0;
         continue;

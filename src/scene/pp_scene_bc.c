@@ -321,6 +321,9 @@ int pp_scene_read_time_output(pp_scene_ctx *c, const pp_sect *root) {
   int fprec = 0; /* single, double */
   PP_CALL(pp_scene_read_enum(&ss, "factor_precision", false, &fprec));
   s->solver.factor_single = fprec == 0;
+  int casc = 0; /* ordered as pp_cascade */
+  PP_CALL(pp_scene_read_enum(&ss, "cascade", false, &casc));
+  s->solver.cascade = (pp_cascade)casc;
 
   /* output.times: a list (or one value), each in (0, end] (a relative 1e-12 of slack for
    * "6 hr" against 21600 s), strictly increasing, at most PP_MAX_TIMES */

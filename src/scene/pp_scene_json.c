@@ -309,11 +309,12 @@ char *pp_scene_to_json(const pp_scene *s) {
   put(&b, "},\"solver\":{\"coupling\":\"%s\",\"flow_solver\":\"%s\",\"tolerance\":%.17g,"
           "\"cascade_tolerance\":%.17g,\"max_iterations\":%d,"
           "\"max_resolves\":%d,\"max_cuts\":%d,\"reuse_factor\":%s,\"pcg_max_iterations\":%d,"
-          "\"factor_precision\":\"%s\"}",
+          "\"factor_precision\":\"%s\",\"cascade\":\"%s\"}",
       coupling[s->solver.coupling], s->solver.flow_newton ? "newton" : "picard", s->solver.tolerance,
       s->solver.cascade_tolerance, s->solver.max_iterations,
       s->solver.max_resolves, s->solver.max_cuts, s->solver.reuse_factor ? "true" : "false",
-      s->solver.pcg_max_iterations, s->solver.factor_single ? "single" : "double");
+      s->solver.pcg_max_iterations, s->solver.factor_single ? "single" : "double",
+      s->solver.cascade == PP_CASCADE_INSIDE ? "inside" : "strict");
   /* output: times resolved (default [time.end]), directory resolved (default results/<name>) */
   put(&b, ",\"output\":{\"times\":[");
   for (int i = 0; i < s->output.ntimes; ++i) put(&b, "%s%.17g", i ? "," : "", s->output.times[i]);

@@ -245,6 +245,10 @@ static const pp_key_def keys[] = {
      .def = "1e-4",
      .meaning = "Newton tolerance of the re-solves while bonds keep breaking (they decide which "
                 "bonds break next; the last is finished to solver.tolerance and checked again)"},
+    {.path = "solver.cascade", .kind = PP_K_ENUM, .choices = "strict,inside", .def = "strict",
+     .meaning = "breakage cascades: strict re-solves after each generation of broken bonds to "
+                "cascade_tolerance; inside breaks bonds after every Newton iteration of the "
+                "cascade; both finish to solver.tolerance and check the bonds again"},
     {.path = "solver.max_iterations", .kind = PP_K_INT, .lo_kind = '[', .lo = 1, DEF(20),
      .def = "20", .meaning = "Newton iterations before the step is cut"},
     {.path = "solver.max_resolves", .kind = PP_K_INT, .lo_kind = '[', .lo = 1, DEF(50),

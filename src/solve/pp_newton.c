@@ -682,9 +682,7 @@ static int factorise(pp_newton *nw) {
  * not timed, so the choice (and with it every result) is the same in every run of a scene,
  * at any thread count, and after a restart.  A supernodal factorisation runs its flops at
  * about PP_CHOL_FACTOR_RATE times that rate (cholesky.h). */
-static double cost_factorise(const pp_chol_stats *cs) {
-  return cs->flops_factor / PP_CHOL_FACTOR_RATE;
-}
+static double cost_factorise(const pp_chol_stats *cs) { return cs->flops_factor / PP_CHOL_FACTOR_RATE; }
 static double cost_direct(const pp_chol_stats *cs) {
   /* a float factor streams half the bytes: its solves took 0.63 of the double's time on the
    * 3D bar (pp_cholesky_single.c) */
@@ -729,6 +727,10 @@ static int linear_solve(pp_newton *nw, double cg_rtol) {
 }
 
 int pp_newton_solve(pp_newton *nw, double *u, double fscale) {
+  return pp_newton_iterate(nw, u, fscale, 0); /* cap 0: opts.maxit only */
+}
+
+int pp_newton_iterate(pp_newton *nw, double *u, double fscale, int cap) {
   const int dim = nw->dim;
   const size_t nd = (size_t)nw->n * (size_t)dim;
   double ref = 0, prev = INFINITY;
@@ -762,6 +764,7 @@ int pp_newton_solve(pp_newton *nw, double *u, double fscale) {
       nw->st.iterations = it;
       return 0;
     }
+    if (cap > 0 && it == cap) return 1;
     if (it == nw->opts.maxit)
       return dof_error(nw, PP_ERR_NUMERIC, wdof, "Newton did not converge (largest residual)");
     /* a tangent that depends on u is kept while it still converges fast (modified Newton:

@@ -27,7 +27,7 @@ boundary:
     velocity: [null, 1 mm/s, null]
     unbreakable: 4 mm
 time: {end: 6 hr, step: 1 s}
-solver: {coupling: iterated}
+solver: {coupling: iterated, cascade: inside}
 output: {times: [1 hr, 6 hr], pictures: false}
 probes:
   mid: {point: [150 mm, 15 mm, 6 mm]}
