@@ -18,17 +18,11 @@ top=$(pwd)
 filter=${2:-'lps_residual|lps_tangent|flow_residual|flow_jvp|flow_matrix|neighbours/bar3d|symv|cholmod/solve$|pcg_stale|mech_solve'}
 rounds=${ROUNDS:-5}
 export OMP_NUM_THREADS=${OMP_NUM_THREADS:-2} OMP_WAIT_POLICY=passive
-cache=$top/build/same_history
+# shellcheck source=profiling/build_rev.sh
+. profiling/build_rev.sh
 sha=$(git rev-parse --short=12 "$1^{commit}") || exit 1
-src=$cache/src-$sha bld=$cache/build-$sha
-mkdir -p "$cache"
-[ -d "$src" ] || git worktree add --detach "$src" "$sha" >/dev/null 2>&1 || { echo "cannot check out $1" >&2; exit 1; }
-if [ ! -f "$bld/build.ninja" ]; then
-  meson setup "$bld" "$src" -Dbenchmarks=true -Dtests=false >/dev/null || exit 1
-else
-  meson configure "$bld" -Dbenchmarks=true >/dev/null || exit 1
-fi
-ninja -C "$bld" bench/periporo-bench >/dev/null || { echo "cannot build $1's benchmarks" >&2; exit 1; }
+bld=$(build_rev "$1" bench/periporo-bench -Dbenchmarks=true -Dtests=false) ||
+  { echo "cannot build $1's benchmarks" >&2; exit 1; }
 ninja -C build bench/periporo-bench >/dev/null || { echo "cannot build build/'s benchmarks" >&2; exit 1; }
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT

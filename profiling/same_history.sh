@@ -23,22 +23,19 @@ cases=${PERIPORO_CASES:-wing bar}
 bar_end=${PERIPORO_BAR_END:-2hr}
 cache=$top/build/same_history
 mkdir -p "$cache"
+# shellcheck source=profiling/build_rev.sh
+. profiling/build_rev.sh
 
 # build REV: prints the path of that revision's periporo (the working tree: build/periporo)
 build() {
-  local rev=$1 sha
+  local rev=$1
   if [ "$rev" = "." ]; then
     ninja -C build periporo >/dev/null || return 1
     echo "$top/build/periporo"
     return
   fi
-  sha=$(git rev-parse --short=12 "$rev^{commit}") || return 1
-  local src=$cache/src-$sha bld=$cache/build-$sha
-  if [ ! -d "$src" ]; then git worktree add --detach "$src" "$sha" >/dev/null 2>&1 || return 1; fi
-  if [ ! -f "$bld/build.ninja" ]; then
-    meson setup "$bld" "$src" -Dbenchmarks=false -Dtests=false >/dev/null || return 1
-  fi
-  ninja -C "$bld" periporo >/dev/null || return 1
+  local bld
+  bld=$(build_rev "$rev" periporo -Dtests=false) || return 1
   echo "$bld/periporo"
 }
 
