@@ -31,13 +31,21 @@ adaptive=(--set time.max_step=5min --set time.min_step=1s --set time.pressure_ch
           --set time.bonds_per_step=400 --set output.pictures=false)
 mkdir -p "$cache"
 
-if [ ! -f "$base/checkpoint.bin" ]; then
+# the time the cached run has reached (0: none); a run stopped early (a checkpoint every 10
+# minutes) is continued from its checkpoint
+reached() {
+  [ -f "$base/summary.json" ] && [ -f "$base/checkpoint.bin" ] || { echo 0; return; }
+  python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['t_end'])" "$base/summary.json"
+}
+if python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) < float(sys.argv[2]) - 1e-6 else 1)" \
+     "$(reached)" "$from"; then
   echo "cascade: making the 2 mm bar's checkpoint at ${from} s (once; cached in $base)" >&2
-  rm -rf "$base"
+  cont=()
+  if [ -f "$base/checkpoint.bin" ]; then cont=(--restart "$base"); else rm -rf "$base"; cont=(-o "$base"); fi
   t0=$(date +%s)
   "$exe" run "$scene" "${adaptive[@]}" --set time.end="${from}s" --set "output.times=[${from}s]" \
-    --set output.checkpoint_interval=10min --threads 2 --quiet -o "$base" ||
-    { echo "cascade: the run to ${from} s failed" >&2; exit 1; }
+    --set output.checkpoint_interval=10min --threads 2 --quiet "${cont[@]}" ||
+    { echo "cascade: the run to ${from} s failed (run the script again to continue it)" >&2; exit 1; }
   echo "cascade: checkpoint made in $(($(date +%s) - t0)) s of wall" >&2
 fi
 
