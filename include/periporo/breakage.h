@@ -54,9 +54,6 @@ void pp_breakage_begin(pp_breakage *bk);
  */
 int64_t pp_breakage_break(pp_breakage *bk, pp_solid *solid, const double *u);
 
-/** Directed bonds recorded since pp_breakage_begin. */
-int64_t pp_breakage_count(const pp_breakage *bk);
-
 /**
  * Mend the bonds recorded since pp_breakage_begin (the step is cut).
  * @return how many directed bonds were mended

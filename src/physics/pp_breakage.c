@@ -62,8 +62,6 @@ void pp_breakage_destroy(pp_breakage **bk) {
 
 void pp_breakage_begin(pp_breakage *bk) { bk->n = 0; }
 
-int64_t pp_breakage_count(const pp_breakage *bk) { return (int64_t)bk->n; }
-
 /* Room for two more records. */
 static int reserve(pp_breakage *bk) {
   if (bk->n + 2 <= bk->cap) return 0;

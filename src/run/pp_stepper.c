@@ -294,7 +294,6 @@ static void collect_result(run *r) {
 int pp_run(const pp_scene *s, const pp_model *m, const char *dir, const pp_run_opts *opts,
            pp_run_result *res) {
   run R;
-  memset(&R, 0, sizeof R);
   memset(res, 0, sizeof *res);
   run *r = &R;
   pp_loop *lp = &r->lp;
