@@ -16,6 +16,7 @@ quick_tests = [
   't303-newton-reuse',
   't401-solid-lps',
   't402-solid-elastic',
+  't411-surface-weights',
   't406-solid-biaxial',
   't408-broken-fluid-force',
   't409-solid-cracks',

@@ -12,6 +12,9 @@
  * Tangent: the assembled K is symmetric to 1e-12 relative and K v = −(F(u + v) − F(u)) for
  * random u, v (F is linear while the bond set is frozen, so the difference quotient is exact
  * up to round-off: 1e-9 relative).
+ * The oracle and tangent checks run again with the surface correction's bond weights
+ * (surface.h), whose W_ij ≠ W_ji exercise every term that weighs a pair by each end's family;
+ * the patch tests run with them too (the interior keeps its weights, so it stays exact).
  */
 #include <stdlib.h>
 #include <string.h>
@@ -26,11 +29,22 @@
 #include "periporo/cells.h"
 #include "periporo/points.h"
 #include "periporo/solid.h"
+#include "periporo/surface.h"
+
+static int corrected; /* the checks below run with the surface correction's weights */
 
 /* A side^dim block at Δ = 1 mm, horizon 3.05 Δ (fx->s is NULL on failure). */
 static void setup(fixture *fx, int dim, int side, pp_partial_volume pv) {
   const pp_idx ns[3] = {side, side, side};
   fixture_make(fx, dim, ns, 1e-3, 3.05e-3, pv, 1, NULL);
+  if (!corrected || !fx->s) return;
+  double *w = malloc((size_t)fx->b->nbonds * sizeof *w);
+  pp_surface_stats st;
+  CHECK(w && pp_surface_weights(fx->p, fx->b, w, &st) == 0, "surface weights");
+  CHECK(st.corrected > 0 && st.cmin < 1 && st.cmax > 1, "weights: %lld points, [%g, %g]",
+        (long long)st.corrected, st.cmin, st.cmax);
+  CHECK(pp_solid_set_weights(fx->s, w) == 0, "set weights");
+  free(w);
 }
 
 static int interior(const pp_points *p, pp_idx i, double margin, double L) {
@@ -211,12 +225,14 @@ static void tangent(int dim, int side, pp_partial_volume pv) {
 }
 
 int main(void) {
-  patch(2, 40);
-  patch(3, 16);
-  oracle(2, 50);
-  oracle(3, 18);
-  tangent(2, 9, PP_PARTIAL_NONE);
-  tangent(3, 6, PP_PARTIAL_NONE);
-  tangent(3, 6, PP_PARTIAL_LINEAR);
+  for (corrected = 0; corrected < 2; ++corrected) {
+    patch(2, 40);
+    patch(3, 16);
+    oracle(2, 50);
+    oracle(3, 18);
+    tangent(2, 9, PP_PARTIAL_NONE);
+    tangent(3, 6, PP_PARTIAL_NONE);
+    tangent(3, 6, PP_PARTIAL_LINEAR);
+  }
   return check_status("t401-solid-lps");
 }

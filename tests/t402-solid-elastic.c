@@ -17,7 +17,12 @@
  * 3.0 % in 2D (W = 10, 20, 40 Δ) and 19.9, 14.2, 11.1 % in 3D (W = 8, 11, 14 Δ), order 1.0.  The test
  * runs three spacings and asserts that the errors in E fall monotonically at an observed order
  * between 0.5 and 2 and stay below 12 % (2D) / 20 % (3D) at the finest spacing; ν is checked
- * at the finest spacing to 0.05 absolute.  It prints the rate and the anisotropy of E_eff
+ * at the finest spacing to 0.05 absolute.
+ * With the surface correction (`moments`, surface.h) every point has the bulk family's energy
+ * for any homogeneous strain, and the skin error is gone: E is asserted within 1 % (2D) and
+ * 3 % (3D) at every spacing (the issue's targets at W = 10 Δ and 8 Δ) and at least 5 times
+ * closer than uncorrected at the coarsest.  What is left comes from the edges, whose quarter
+ * families cannot match the odd moments with positive weights (surface.h).  It prints the rate and the anisotropy of E_eff
  * against the isotropic E of the same K and μ.
  */
 #include <stdlib.h>
@@ -30,13 +35,14 @@
 #include "periporo/newton.h"
 #include "periporo/points.h"
 #include "periporo/solid.h"
+#include "periporo/surface.h"
 
 
 typedef struct {
   double E_meas, nu_meas, E_eff, nu_eff;
 } result;
 
-static result bar(int dim, int nw) {
+static result bar(int dim, int nw, int corr) {
   result res = {0, 0, 0, 0};
   const double Wd = 0.02, h = Wd / nw, delta = 3.05 * h, L = 3 * Wd;
   pp_idx ns[3] = {3 * nw, nw, nw};
@@ -52,6 +58,15 @@ static result bar(int dim, int nw) {
   CHECK(pp_solid_create(p, b, 2.2e6, 1.67e6, 0, &c.s) == 0, "solid");
   if (!c.s) goto done;
   c.p = p;
+  if (corr) {
+    double *w = malloc((size_t)b->nbonds * sizeof *w);
+    pp_surface_stats st;
+    CHECK(pp_surface_weights(p, b, w, &st) == 0, "weights");
+    CHECK(pp_solid_set_weights(c.s, w) == 0, "set weights");
+    printf("  surface correction: %lld points corrected, worst moment mismatch %.2e, weights in "
+           "[%.2e, %.3g]\n", (long long)st.corrected, st.worst, st.cmin, st.cmax);
+    free(w);
+  }
   pp_solid_set_q(c.s, NULL);
   CHECK(pp_solid_pattern(c.s, &c.pat) == 0, "pattern");
   const size_t nd = (size_t)p->n * dim;
@@ -124,15 +139,14 @@ done:
   return res;
 }
 
-static void convergence(int dim, const int *nws, double tol_finest) {
-  double err[3];
+static void convergence(int dim, const int *nws, double tol_finest, int corr, double *err) {
   result r[3];
   for (int k = 0; k < 3; ++k) {
-    r[k] = bar(dim, nws[k]);
+    r[k] = bar(dim, nws[k], corr);
     err[k] = fabs(r[k].E_meas - r[k].E_eff) / r[k].E_eff;
-    printf("%dD bar, W = %2d spacings: E = %.5g Pa (effective %.5g, error %.2f %%), nu = %.4f "
+    printf("%dD bar%s, W = %2d spacings: E = %.5g Pa (effective %.5g, error %.2f %%), nu = %.4f "
            "(effective %.4f)\n",
-           dim, nws[k], r[k].E_meas, r[k].E_eff, 100 * err[k], r[k].nu_meas, r[k].nu_eff);
+           dim, corr ? " (corrected)" : "", nws[k], r[k].E_meas, r[k].E_eff, 100 * err[k], r[k].nu_meas, r[k].nu_eff);
   }
   double order = log(err[1] / err[2]) / log((double)nws[2] / nws[1]);
   const double K = 2.2e6, mu = 1.67e6;
@@ -140,15 +154,27 @@ static void convergence(int dim, const int *nws, double tol_finest) {
                          : 4 * mu * (K + mu / 3) / (K + mu / 3 + mu); /* plane strain: 4μ(λ+μ)/(λ+2μ) */
   printf("%dD: observed order %.2f; lattice anisotropy E_eff / E_isotropic = %.4f\n", dim, order,
          r[2].E_eff / Eiso);
+  CHECK(fabs(r[2].nu_meas - r[2].nu_eff) < 0.05, "nu %g vs %g", r[2].nu_meas, r[2].nu_eff);
+  if (corr) { /* every spacing within the bound */
+    for (int k = 0; k < 3; ++k) CHECK(err[k] < tol_finest, "W = %d: error %g", nws[k], err[k]);
+    return;
+  }
   CHECK(err[0] > err[1] && err[1] > err[2], "errors do not fall: %g %g %g", err[0], err[1], err[2]);
   CHECK(order > 0.5 && order < 2.0, "observed order %g", order);
   CHECK(err[2] < tol_finest, "finest error %g", err[2]);
-  CHECK(fabs(r[2].nu_meas - r[2].nu_eff) < 0.05, "nu %g vs %g", r[2].nu_meas, r[2].nu_eff);
 }
 
 int main(void) {
   const int n2[3] = {10, 20, 40}, n3[3] = {8, 11, 14};
-  convergence(2, n2, 0.12);
-  convergence(3, n3, 0.20);
+  double e2[3], e3[3], c2[3], c3[3];
+  convergence(2, n2, 0.12, 0, e2);
+  convergence(3, n3, 0.20, 0, e3);
+  /* the surface correction (surface.h): bounds 1 % in 2D at W = 10 Δ and 3 % in 3D at
+   * W = 8 Δ (what the correction set out to reach); measured 0.63 and 0.71 %, and 0.14 % (2D,
+   * W = 40 Δ) and 0.44 % (3D, W = 14 Δ) at the finest */
+  convergence(2, n2, 0.01, 1, c2);
+  convergence(3, n3, 0.03, 1, c3);
+  CHECK(c2[0] < 0.2 * e2[0] && c3[0] < 0.2 * e3[0], "the correction gains less than 5x: 2D %g vs %g, "
+        "3D %g vs %g", c2[0], e2[0], c3[0], e3[0]);
   return check_status("t402-solid-elastic");
 }

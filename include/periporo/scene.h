@@ -134,6 +134,7 @@ typedef struct pp_scene {
     double spacing;       /**< Δ, m, > 0 */
     double horizon_ratio; /**< δ/Δ, ≥ 1, default 3.05 */
     pp_partial_volume partial_volume; /**< default none */
+    int surface_correction; /**< 0 `none` (the paper's model), 1 `moments` (surface.h) */
     double jitter;        /**< largest shift of a point from its site per axis, m, ≤ Δ/4 */
     int seed;             /**< seed of the shifts, ≥ 0, default 1 */
     pp_src src;

@@ -83,6 +83,9 @@ typedef struct {
   double *cw;  /**< d (q_i − p'_0,i) / m_i of the last pp_solid_force call */
   double *dcw; /**< ∂cw_i/∂θ_i = d g_i / m_i (0 without the hook) */
   double *Gb;  /**< Gb_i = Σ_broken β V_j ξ_ij (n × dim), refreshed by pp_solid_prepare_tangent */
+  /* the surface correction (surface.h) only (NULL otherwise: `none` costs nothing) */
+  double *wo;  /**< per directed bond i → j: point i's weight W_ij = β c_ij, in place of β */
+  double *wr;  /**< per directed bond i → j: the partner's weight W_ji of the same pair */
 } pp_solid;
 
 /**
@@ -101,6 +104,16 @@ void pp_solid_destroy(pp_solid **s);
  * Call before any kernel.  @return 0, PP_ERR_NOMEM
  */
 int pp_solid_scale_moduli(pp_solid *s, const double *f);
+
+/**
+ * Bond weights (surface.h): point i's sums run over W_ij = w[k] instead of β, and
+ *   m_i = Σ_j ω W_ij V_j x²,  θ_i = (d/m_i) Σ_j ω W_ij V_j ξ·η,
+ *   f_i = Σ_j ω V_j [ (W_ij s_i + W_ji s_j) ξ + (W_ij b_i + W_ji b_j) (ξ·η / x²) ξ ]
+ * (W_ij ≠ W_ji: each end weighs the pair by its own family; the energy Σ V_i W_i stays the
+ * LPS one with those weights, so the tangent stays symmetric).  Damage keeps β.  Call after
+ * pp_solid_create, before pp_solid_scale_moduli and any kernel.  @return 0, PP_ERR_NOMEM
+ */
+int pp_solid_set_weights(pp_solid *s, const double *w);
 
 /** κ_i (Pa). */
 static inline double pp_solid_kappa(const pp_solid *s, pp_idx i) {

@@ -1,1 +1,1 @@
-srcs += files('pp_solid.c', 'pp_fluid.c', 'pp_breakage.c')
+srcs += files('pp_solid.c', 'pp_solid_tangent.c', 'pp_surface.c', 'pp_fluid.c', 'pp_breakage.c')

@@ -24,6 +24,7 @@
 #include <string.h>
 
 #include "periporo/error.h"
+#include "pp_solid_inline.h"
 
 #define MAXD 3
 
@@ -42,31 +43,14 @@ void pp_solid_destroy(pp_solid **ps) {
   free(s->dsdt);
   free(s->kfac);
   free(s->G);
+  free(s->wo);
+  free(s->wr);
   free(s->state);
   keep_free(s);
   free(s);
   *ps = NULL;
 }
 
-/* 1/x² of bond k. */
-static inline double inv_x2(const pp_solid *s, int64_t k) {
-  if (s->b->cls) return s->inv_x2[s->b->cls[k]];
-  double x = (double)s->b->len[k];
-  return 1.0 / (x * x);
-}
-
-/* ξ·η of the bond i → j (ξ = x_j − x_i, η = u_j − u_i; u point-major). */
-static inline double bond_dot(const double *X, const double *Y, const double *Z, const double *u,
-                              pp_idx i, pp_idx j, int dim) {
-  double dot = (X[j] - X[i]) * (u[(size_t)j * dim] - u[(size_t)i * dim]) +
-               (Y[j] - Y[i]) * (u[(size_t)j * dim + 1] - u[(size_t)i * dim + 1]);
-  if (Z) dot += (Z[j] - Z[i]) * (u[(size_t)j * 3 + 2] - u[(size_t)i * 3 + 2]);
-  return dot;
-}
-
-static inline int intact(const pp_solid *s, int64_t k) {
-  return !s->state || !(s->state[k] & PP_BOND_BROKEN);
-}
 
 int pp_solid_create(const pp_points *p, const pp_bonds *b, double K, double mu, int fracture,
                     pp_solid **out) {
@@ -117,6 +101,41 @@ int pp_solid_create(const pp_points *p, const pp_bonds *b, double K, double mu, 
   return 0;
 fail:
   pp_solid_destroy(&s);
+  return rc;
+}
+
+int pp_solid_set_weights(pp_solid *s, const double *w) {
+  const pp_bonds *b = s->b;
+  const pp_points *p = s->p;
+  const int64_t nb = b->nbonds;
+  int rc = 0;
+  free(s->wo), free(s->wr);
+  s->wo = s->wr = NULL;
+  PP_TRY(rc, pp_alloc((size_t)nb + 1, sizeof(double), (void **)&s->wo, "bond weights"));
+  PP_TRY(rc, pp_alloc((size_t)nb + 1, sizeof(double), (void **)&s->wr, "bond weights"));
+  for (int64_t k = 0; k < nb; ++k) s->wo[k] = w[k];
+  for (int64_t k = 0; k < nb; ++k) s->wr[k] = w[b->mirror[k]];
+  const pp_idx n = s->n;
+  const int dim = s->dim;
+  const double kap = s->kappa, alp = s->alpha;
+#pragma omp parallel for default(none) shared(s, b, p, n, dim, kap, alp) schedule(static)
+  for (pp_idx i = 0; i < n; ++i) { /* m_i with the weights; a_i, b_i follow (as in create) */
+    double m = 0;
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      double x2 = 1.0 / inv_x2(s, k);
+      m += s->wo[k] * p->vol[b->j[k]] * x2;
+    }
+    s->m[i] = m;
+    const double inv = m > 0 ? 1.0 / m : 0.0, f = s->kfac ? s->kfac[i] : 1.0;
+    s->a[i] = f * (dim * kap - alp / dim) * inv;
+    s->bcoef[i] = f * alp * inv;
+    s->dsdt[i] = s->a[i];
+    s->c[i] = dim * s->q[i] * inv;
+  }
+  return 0;
+fail:
+  free(s->wo), free(s->wr);
+  s->wo = s->wr = NULL;
   return rc;
 }
 
@@ -183,17 +202,18 @@ static inline void keep_coef(pp_solid *s, pp_idx i, int dim) {
  * specialises the loops and `drop` runs the same code as before the option existed. */
 static inline __attribute__((always_inline)) void force3_lattice(pp_solid *s, const double *u,
                                                                  double *f, const int has_state,
-                                                                 const int keep) {
+                                                                 const int keep, const int wt) {
   const pp_bonds *b = s->b;
   const pp_points *p = s->p;
   const pp_idx n = s->n;
   const double *X = p->x[0], *Y = p->x[1], *Z = p->x[2], *V = p->vol;
   const uint8_t *cls = b->cls, *st = s->state;
+  const double *WO = s->wo, *WR = s->wr, *IX2 = s->inv_x2;
   double vf[PP_MAX_CLASS], vfx2[PP_MAX_CLASS];
   for (int c = 0; c < PP_MAX_CLASS; ++c) vf[c] = b->cls_vfrac[c], vfx2[c] = b->cls_vfrac[c] * s->inv_x2[c];
   /* ---- pass 1: dilatation */
-#pragma omp parallel for default(none) shared(s, b, u, n, X, Y, Z, V, cls, st, vf, has_state, keep) \
-    schedule(static)
+#pragma omp parallel for default(none) \
+    shared(s, b, u, n, X, Y, Z, V, cls, st, vf, WO, has_state, keep, wt) schedule(static)
   for (pp_idx i = 0; i < n; ++i) {
     double acc = 0;
     const double xi = X[i], yi = Y[i], zi = Z[i];
@@ -202,7 +222,7 @@ static inline __attribute__((always_inline)) void force3_lattice(pp_solid *s, co
       const pp_idx j = b->j[k];
       const double dot = (X[j] - xi) * (u[3 * (size_t)j] - ux) + (Y[j] - yi) * (u[3 * (size_t)j + 1] - uy) +
                          (Z[j] - zi) * (u[3 * (size_t)j + 2] - uz);
-      double w = vf[cls[k]] * V[j];
+      double w = (wt ? WO[k] : vf[cls[k]]) * V[j];
       if (has_state) w *= (double)(1 - (st[k] & PP_BOND_BROKEN));
       acc += w * dot;
     }
@@ -223,7 +243,8 @@ static inline __attribute__((always_inline)) void force3_lattice(pp_solid *s, co
   /* ---- pass 2: force density */
   const double *S = s->s, *B = s->bcoef, *CW = s->cw;
 #pragma omp parallel for default(none) \
-    shared(b, u, f, n, X, Y, Z, V, cls, st, vf, vfx2, S, B, CW, has_state, keep) schedule(static)
+    shared(b, u, f, n, X, Y, Z, V, cls, st, vf, vfx2, WO, WR, IX2, S, B, CW, has_state, keep, wt) \
+    schedule(static)
   for (pp_idx i = 0; i < n; ++i) {
     double fx = 0, fy = 0, fz = 0;
     const double xi = X[i], yi = Y[i], zi = Z[i], si = S[i], bi = B[i];
@@ -235,9 +256,11 @@ static inline __attribute__((always_inline)) void force3_lattice(pp_solid *s, co
       const double dot = ex * (u[3 * (size_t)j] - ux) + ey * (u[3 * (size_t)j + 1] - uy) +
                          ez * (u[3 * (size_t)j + 2] - uz);
       const int c = cls[k];
-      double coef = V[j] * (vf[c] * (si + S[j]) + vfx2[c] * (bi + B[j]) * dot);
+      double coef = wt ? V[j] * ((WO[k] * si + WR[k] * S[j]) + IX2[c] * (WO[k] * bi + WR[k] * B[j]) * dot)
+                       : V[j] * (vf[c] * (si + S[j]) + vfx2[c] * (bi + B[j]) * dot);
       if (keep) { /* a broken bond keeps t_ij + t_ji = (cw_i + cw_j) x (see keep_coef) */
-        if (st[k] & PP_BOND_BROKEN) coef = V[j] * vf[c] * (cwi + CW[j]);
+        if (st[k] & PP_BOND_BROKEN)
+          coef = wt ? V[j] * (WO[k] * cwi + WR[k] * CW[j]) : V[j] * vf[c] * (cwi + CW[j]);
       } else if (has_state) {
         coef *= (double)(1 - (st[k] & PP_BOND_BROKEN));
       }
@@ -266,7 +289,7 @@ static inline __attribute__((always_inline)) void force_generic(pp_solid *s, con
     for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
       if (!intact(s, k)) continue;
       const pp_idx j = b->j[k];
-      acc += pp_bond_vfrac(b, k) * p->vol[j] * bond_dot(X, Y, Z, u, i, j, dim);
+      acc += bw_own(s, k) * p->vol[j] * bond_dot(X, Y, Z, u, i, j, dim);
     }
     double th = s->m[i] > 0 ? dim * acc / s->m[i] : 0.0;
     s->theta[i] = th;
@@ -291,7 +314,7 @@ static inline __attribute__((always_inline)) void force_generic(pp_solid *s, con
       if (!intact(s, k)) {
         if (keep) { /* (cw_i + cw_j) β V_j ξ, see keep_coef */
           const pp_idx j = b->j[k];
-          const double coef = pp_bond_vfrac(b, k) * p->vol[j] * (s->cw[i] + s->cw[j]);
+          const double coef = p->vol[j] * (bw_own(s, k) * s->cw[i] + bw_rev(s, k) * s->cw[j]);
           fx += coef * (X[j] - X[i]);
           fy += coef * (Y[j] - Y[i]);
           if (Z) fz += coef * (Z[j] - Z[i]);
@@ -301,8 +324,9 @@ static inline __attribute__((always_inline)) void force_generic(pp_solid *s, con
       const pp_idx j = b->j[k];
       const double ex = X[j] - X[i], ey = Y[j] - Y[i], ez = Z ? Z[j] - Z[i] : 0.0;
       const double dot = bond_dot(X, Y, Z, u, i, j, dim);
-      const double w = pp_bond_vfrac(b, k) * p->vol[j];
-      const double coef = w * ((si + s->s[j]) + (bi + s->bcoef[j]) * dot * inv_x2(s, k));
+      const double wo = bw_own(s, k), wr = bw_rev(s, k);
+      const double coef =
+          p->vol[j] * ((wo * si + wr * s->s[j]) + (wo * bi + wr * s->bcoef[j]) * dot * inv_x2(s, k));
       fx += coef * ex;
       fy += coef * ey;
       fz += coef * ez;
@@ -316,9 +340,17 @@ static inline __attribute__((always_inline)) void force_generic(pp_solid *s, con
 void pp_solid_force(pp_solid *s, const double *u, double *f) {
   const int keep = s->cw != NULL; /* set only with breakage state */
   if (s->dim == 3 && s->b->cls) { /* the common case: a 3D lattice */
-    if (keep) force3_lattice(s, u, f, 1, 1);
-    else if (s->state) force3_lattice(s, u, f, 1, 0);
-    else force3_lattice(s, u, f, 0, 0);
+    if (s->wo) { /* the surface correction's weights */
+      if (keep) force3_lattice(s, u, f, 1, 1, 1);
+      else if (s->state) force3_lattice(s, u, f, 1, 0, 1);
+      else force3_lattice(s, u, f, 0, 0, 1);
+    } else if (keep) {
+      force3_lattice(s, u, f, 1, 1, 0);
+    } else if (s->state) {
+      force3_lattice(s, u, f, 1, 0, 0);
+    } else {
+      force3_lattice(s, u, f, 0, 0, 0);
+    }
     return;
   }
   if (keep) force_generic(s, u, f, 1);
@@ -348,7 +380,7 @@ void pp_solid_force_ref(const pp_solid *s, const double *u, double *f, double *t
       pp_idx j = b->j[k];
       double xi[MAXD], x;
       const double e = ref_extension(p, u, i, j, xi, &x);
-      acc += pp_bond_vfrac(b, k) * p->vol[j] * x * e;
+      acc += bw_own(s, k) * p->vol[j] * x * e;
     }
     theta[i] = s->m[i] > 0 ? dim * acc / s->m[i] : 0.0;
   }
@@ -366,7 +398,7 @@ void pp_solid_force_ref(const pp_solid *s, const double *u, double *f, double *t
         if (s->m[i] > 0) tij = dim * (s->q[i] - s->p0[i]) / s->m[i] * x;
         if (s->m[j] > 0) tji = dim * (s->q[j] - s->p0[j]) / s->m[j] * x;
         for (int d = 0; d < dim; ++d)
-          acc[d] += (tij + tji) * xi[d] / x * pp_bond_vfrac(b, k) * p->vol[j];
+          acc[d] += (bw_own(s, k) * tij + bw_rev(s, k) * tji) * xi[d] / x * p->vol[j];
         continue;
       }
       const double fi = s->kfac ? s->kfac[i] : 1.0, fj = s->kfac ? s->kfac[j] : 1.0;
@@ -378,212 +410,11 @@ void pp_solid_force_ref(const pp_solid *s, const double *u, double *f, double *t
         tji = fj * (dim * s->kappa * theta[j] / s->m[j] * x +
                     s->alpha / s->m[j] * (e - theta[j] * x / dim)) +
               dim * s->q[j] / s->m[j] * x;
-      for (int d = 0; d < dim; ++d) acc[d] += (tij + tji) * xi[d] / x * pp_bond_vfrac(b, k) * p->vol[j];
+      for (int d = 0; d < dim; ++d)
+        acc[d] += (bw_own(s, k) * tij + bw_rev(s, k) * tji) * xi[d] / x * p->vol[j];
     }
     for (int d = 0; d < dim; ++d) f[(size_t)i * dim + d] = acc[d];
   }
-}
-
-/* ------------------------------------------------------------------ tangent */
-
-int pp_solid_pattern(const pp_solid *s, pp_csr *pat) {
-  const pp_bonds *b = s->b;
-  const pp_idx n = s->n;
-  int rc = 0;
-  memset(pat, 0, sizeof *pat);
-  pat->nrows = pat->ncols = n;
-  PP_TRY(rc, pp_alloc((size_t)n + 1, sizeof(int64_t), (void **)&pat->ptr, "tangent pattern"));
-  /* count (parallel, per-thread stamps), scan, fill + sort */
-  int err = 0;
-  for (int pass = 0; pass < 2; ++pass) {
-#pragma omp parallel default(none) shared(b, pat, n, pass, err)
-    {
-      int32_t *stamp = malloc(((size_t)n + 1) * sizeof *stamp);
-      if (!stamp) {
-#pragma omp atomic write
-        err = 1;
-      } else {
-        for (pp_idx i = 0; i <= n; ++i) stamp[i] = -1;
-      }
-#pragma omp for schedule(dynamic, 128)
-      for (pp_idx i = 0; i < n; ++i) {
-        if (!stamp) continue;
-        int64_t cnt = 0, at = pass ? pat->ptr[i] : 0;
-        stamp[i] = i;
-        if (pass) pat->col[at + cnt] = i;
-        ++cnt;
-        for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
-          pp_idx j = b->j[k];
-          if (stamp[j] != i) {
-            stamp[j] = i;
-            if (pass) pat->col[at + cnt] = j;
-            ++cnt;
-          }
-          for (int64_t l = b->ptr[j]; l < b->ptr[j + 1]; ++l) {
-            pp_idx m = b->j[l];
-            if (stamp[m] == i) continue;
-            stamp[m] = i;
-            if (pass) pat->col[at + cnt] = m;
-            ++cnt;
-          }
-        }
-        if (!pass) {
-          pat->ptr[i + 1] = cnt;
-        } else { /* insertion sort is fine: rows are a few hundred, mostly ordered */
-          pp_idx *c = pat->col + at;
-          for (int64_t x = 1; x < cnt; ++x) {
-            pp_idx v = c[x];
-            int64_t y = x - 1;
-            while (y >= 0 && c[y] > v) c[y + 1] = c[y], --y;
-            c[y + 1] = v;
-          }
-        }
-      }
-      free(stamp);
-    }
-    if (err) PP_FAIL(rc, PP_ERR_NOMEM, "out of memory building the tangent pattern");
-    if (!pass) {
-      for (pp_idx i = 0; i < n; ++i) pat->ptr[i + 1] += pat->ptr[i];
-      pat->nnz = pat->ptr[n];
-      PP_TRY(rc, pp_alloc((size_t)pat->nnz, sizeof(pp_idx), (void **)&pat->col, "tangent pattern"));
-    }
-  }
-  return 0;
-fail:
-  pp_csr_free(pat);
-  return rc;
-}
-
-/* G_i = Σ_j ω β V_j ξ_ij, needed by every tangent row; call before filling rows. */
-void pp_solid_prepare_tangent(pp_solid *s) {
-  const pp_bonds *b = s->b;
-  const pp_points *p = s->p;
-  const pp_idx n = s->n;
-  const int dim = s->dim;
-#pragma omp parallel for default(none) shared(s, b, p, n, dim) schedule(static)
-  for (pp_idx i = 0; i < n; ++i) {
-    double g[MAXD] = {0, 0, 0}, gb[MAXD] = {0, 0, 0};
-    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
-      if (!intact(s, k)) {
-        if (s->Gb) { /* `keep`: the broken bonds' own vector, for the tangent */
-          pp_idx j = b->j[k];
-          double w = pp_bond_vfrac(b, k) * p->vol[j];
-          for (int d = 0; d < dim; ++d) gb[d] += w * (p->x[d][j] - p->x[d][i]);
-        }
-        continue;
-      }
-      pp_idx j = b->j[k];
-      double w = pp_bond_vfrac(b, k) * p->vol[j];
-      for (int d = 0; d < dim; ++d) g[d] += w * (p->x[d][j] - p->x[d][i]);
-    }
-    for (int d = 0; d < dim; ++d) s->G[(size_t)i * dim + d] = g[d];
-    if (s->Gb)
-      for (int d = 0; d < dim; ++d) s->Gb[(size_t)i * dim + d] = gb[d];
-  }
-}
-
-/* blocks[pos[k]] -= h ⊗ g  (dim × dim), skipping columns that are not stored. */
-static inline void add_outer(double *blocks, const int32_t *pos, pp_idx k, int dim, double sc,
-                             const double *h, const double *g) {
-  int32_t at = pos[k];
-  if (at < 0) return;
-  double *B = blocks + (size_t)at * (size_t)(dim * dim);
-  for (int a = 0; a < dim; ++a)
-    for (int c = 0; c < dim; ++c) B[a * dim + c] += sc * h[a] * g[c];
-}
-
-void pp_solid_tangent_row(const pp_solid *s, const pp_csr *pat, pp_idx i, const pp_idx *rank,
-                          int32_t *pos, double *blocks) {
-  const pp_bonds *b = s->b;
-  const pp_points *p = s->p;
-  const int dim = s->dim;
-  const int64_t r0 = pat->ptr[i], r1 = pat->ptr[i + 1];
-  for (int64_t e = r0; e < r1; ++e)
-    if (!rank || rank[pat->col[e]] >= rank[i]) pos[pat->col[e]] = (int32_t)(e - r0);
-  memset(blocks, 0, (size_t)(r1 - r0) * (size_t)(dim * dim) * sizeof(double));
-  const double Vi = p->vol[i];
-  double xi[MAXD], h[MAXD], g[MAXD];
-
-  /* ---- bond term: K_ij −= c ξξᵀ, K_ii += c ξξᵀ, c = V_i β V_j (b_i + b_j) / x² */
-  for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
-    if (!intact(s, k)) continue;
-    pp_idx j = b->j[k];
-    for (int d = 0; d < dim; ++d) xi[d] = p->x[d][j] - p->x[d][i];
-    double c = Vi * pp_bond_vfrac(b, k) * p->vol[j] * (s->bcoef[i] + s->bcoef[j]) * inv_x2(s, k);
-    add_outer(blocks, pos, j, dim, -c, xi, xi);
-    add_outer(blocks, pos, i, dim, c, xi, xi);
-  }
-
-  /* `keep` with the predictor hook: the broken bonds' capillary force F^w_i =
-   * V_i Σ_broken β V_j (cw_i + cw_j) ξ_ij depends on u through cw_l(θ_l), ∂cw_l/∂θ_l = dcw_l:
-   *   K^w_ik = −Σ_l dcw_l H_l[i] ⊗ ∂θ_l/∂u_k,  H_i[i] = V_i Gb_i,  H_l[i] = V_i β V_l ξ_il
-   * (l a broken partner of i), while θ_l runs over intact bonds: K^w is not symmetric.  A
-   * full row is exact; an upper row takes half of it here and half of its transpose below. */
-  const int kw = s->dcw != NULL;
-  const int upper = rank != NULL;
-  const double sw = upper ? 0.5 : 1.0;
-
-  /* ---- dilatation term: K_ik −= Σ_l h_il ⊗ ∂θ_l/∂u_k */
-  for (int64_t kk = b->ptr[i] - 1; kk < b->ptr[i + 1]; ++kk) {
-    pp_idx l;
-    if (kk < b->ptr[i]) { /* l = i: h_ii = V_i ∂s_i/∂θ_i G_i */
-      l = i;
-      for (int d = 0; d < dim; ++d) h[d] = Vi * s->dsdt[i] * s->G[(size_t)i * dim + d];
-      if (kw)
-        for (int d = 0; d < dim; ++d) h[d] += sw * Vi * s->dcw[i] * s->Gb[(size_t)i * dim + d];
-    } else {
-      l = b->j[kk];
-      double w;
-      if (intact(s, kk)) w = Vi * pp_bond_vfrac(b, kk) * p->vol[l] * s->dsdt[l];
-      else if (kw && s->dcw[l] != 0) w = sw * Vi * pp_bond_vfrac(b, kk) * p->vol[l] * s->dcw[l];
-      else continue;
-      for (int d = 0; d < dim; ++d) h[d] = w * (p->x[d][l] - p->x[d][i]);
-    }
-    if (s->m[l] <= 0) continue;
-    const double dm = dim / s->m[l];
-    /* k = l: ∂θ_l/∂u_l = −(d/m_l) G_l */
-    for (int d = 0; d < dim; ++d) g[d] = -dm * s->G[(size_t)l * dim + d];
-    add_outer(blocks, pos, l, dim, -1.0, h, g);
-    for (int64_t q = b->ptr[l]; q < b->ptr[l + 1]; ++q) {
-      if (!intact(s, q)) continue;
-      pp_idx k = b->j[q];
-      if (pos[k] < 0) continue;
-      double w = dm * pp_bond_vfrac(b, q) * p->vol[k];
-      for (int d = 0; d < dim; ++d) g[d] = w * (p->x[d][k] - p->x[d][l]);
-      add_outer(blocks, pos, k, dim, -1.0, h, g);
-    }
-  }
-
-  /* ---- `keep`, upper rows: the other half, (K^w)ᵀ_ik = −Σ_l dcw_l ∂θ_l/∂u_i ⊗ H_l[k] over
-   * l ∈ {i} ∪ intact partners of i (where ∂θ_l/∂u_i ≠ 0) and k ∈ {l} ∪ broken partners of l */
-  if (kw && upper)
-    for (int64_t kk = b->ptr[i] - 1; kk < b->ptr[i + 1]; ++kk) {
-      pp_idx l;
-      double dl[MAXD], hk[MAXD];
-      if (kk < b->ptr[i]) { /* ∂θ_i/∂u_i = −(d/m_i) G_i */
-        l = i;
-        if (s->m[i] <= 0 || s->dcw[i] == 0) continue;
-        for (int d = 0; d < dim; ++d) dl[d] = -dim / s->m[i] * s->G[(size_t)i * dim + d];
-      } else { /* ∂θ_l/∂u_i = (d/m_l) β V_i ξ_li */
-        if (!intact(s, kk)) continue;
-        l = b->j[kk];
-        if (s->m[l] <= 0 || s->dcw[l] == 0) continue;
-        const double w = dim / s->m[l] * pp_bond_vfrac(b, kk) * Vi;
-        for (int d = 0; d < dim; ++d) dl[d] = w * (p->x[d][i] - p->x[d][l]);
-      }
-      const double c = -0.5 * s->dcw[l], Vl = p->vol[l];
-      for (int d = 0; d < dim; ++d) hk[d] = Vl * s->Gb[(size_t)l * dim + d]; /* H_l[l] */
-      add_outer(blocks, pos, l, dim, c, dl, hk);
-      for (int64_t q = b->ptr[l]; q < b->ptr[l + 1]; ++q) {
-        if (intact(s, q)) continue;
-        pp_idx k = b->j[q];
-        if (pos[k] < 0) continue;
-        const double w = p->vol[k] * pp_bond_vfrac(b, q) * Vl; /* H_l[k] = V_k β V_l ξ_kl */
-        for (int d = 0; d < dim; ++d) hk[d] = w * (p->x[d][l] - p->x[d][k]);
-        add_outer(blocks, pos, k, dim, c, dl, hk);
-      }
-    }
-  for (int64_t e = r0; e < r1; ++e) pos[pat->col[e]] = -1;
 }
 
 /* ------------------------------------------------------------------ breakage, damage */
@@ -746,7 +577,7 @@ void pp_solid_uniaxial_moduli(const pp_solid *s, pp_idx i, double *E, double *nu
           double x = sqrt(x2), q = 0;
           for (int r = 0; r < dim; ++r)
             for (int c = 0; c < dim; ++c) q += n[r] / x * dev[r][c] * n[c] / x;
-          acc += pp_bond_vfrac(b, k) * p->vol[j] * x2 * q * q;
+          acc += bw_own(s, k) * p->vol[j] * x2 * q * q;
         }
         w += 0.5 * (s->kfac ? s->kfac[i] : 1.0) * s->alpha / s->m[i] * acc;
         if (!pass) unitW[A] = w;

@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "periporo/error.h"
+#include "periporo/surface.h"
 #include "pp_run.h"
 
 #define GRAVITY 9.81 /* m/s² (MODEL.md constants) */
@@ -188,12 +189,24 @@ double force_scale(const run *r) {
   return 1e-6 * kmin * pow(r->p->spacing, r->dim - 1);
 }
 
+/* `discretization.surface_correction: moments`: the solid's bond weights, from the reference
+ * families (surface.h). */
+static int surface_weights(run *r) {
+  double *w = NULL;
+  PP_CALL(pp_alloc((size_t)r->b->nbonds + 1, sizeof(double), (void **)&w, "bond weights"));
+  int rc = pp_surface_weights(r->p, r->b, w, NULL);
+  if (rc == 0) rc = pp_solid_set_weights(r->solid, w);
+  free(w);
+  return rc;
+}
+
 int run_setup(run *r) {
   const pp_scene *s = r->s;
   const size_t nd = r->nd, n = (size_t)r->n;
   if (s->physics.mechanics) {
     PP_CALL(pp_solid_create(r->p, r->b, s->mat.bulk_modulus, s->mat.shear_modulus,
                             s->physics.fracture, &r->solid));
+    if (s->disc.surface_correction) PP_CALL(surface_weights(r));
     int scaled = 0;
     for (int k = 0; k < s->nboxes; ++k) scaled |= s->boxes[k].stiffness_factor != 1.0;
     if (scaled) { /* only then: a uniform body keeps no factors */
