@@ -7,6 +7,8 @@
 //   neighbours/block1m  the same for a 100^3 lattice block (10^6 points, ~118 M bonds)
 //   lps_residual/bar3d  one LPS force evaluation (dilatation + force passes) on the bar
 //   lps_tangent/bar3d   the tangent's point blocks of every row (upper part) of the bar
+//   lps_residual_moments/bar3d, lps_tangent_moments/bar3d  the same with the surface
+//                       correction's bond weights (discretization.surface_correction)
 //   mech_solve/oblique2d assembly + factorisation + solve of the dry wing-crack specimen
 //   flow_residual/bar3d  one evaluation of the nonlocal Darcy inflow Q on the bar
 //   flow_conductivity/bar3d  k_r at the points and the bonds' conductances c_ij / x
@@ -36,6 +38,7 @@ extern "C" {
 #include "periporo/scene.h"
 #include "periporo/solid.h"
 #include "periporo/stepper.h"
+#include "periporo/surface.h"
 #include "pp_config.h"
 }
 
@@ -116,11 +119,16 @@ struct bar_model {
   pp_model *m = nullptr;
   pp_solid *solid = nullptr;
   bool ok = false;
-  explicit bar_model(const char *scene) {
+  explicit bar_model(const char *scene, bool corrected = false) {
     std::string path = std::string(PP_INPUTS_DIR) + "/" + scene;
     ok = pp_scene_load(path.c_str(), nullptr, 0, &s) == 0 && pp_model_build(s, 0, &m) == 0 &&
          pp_solid_create(m->points, m->bonds, s->mat.bulk_modulus, s->mat.shear_modulus, 1,
                          &solid) == 0;
+    if (ok && corrected) {
+      std::vector<double> w(static_cast<size_t>(m->bonds->nbonds));
+      ok = pp_surface_weights(m->points, m->bonds, w.data(), nullptr) == 0 &&
+           pp_solid_set_weights(solid, w.data()) == 0;
+    }
     if (ok) pp_solid_set_q(solid, nullptr);
   }
   ~bar_model() {
@@ -140,8 +148,8 @@ void bond_counters(benchmark::State &state, double nb, double bytes) {
   state.counters["threads"] = threads();
 }
 
-void BM_lps_residual_bar3d(benchmark::State &state) {
-  bar_model bm("desiccation_bar_3d.yaml");
+void lps_residual(benchmark::State &state, bool corrected) {
+  bar_model bm("desiccation_bar_3d.yaml", corrected);
   if (!bm.ok) {
     state.SkipWithError(pp_error_message());
     return;
@@ -155,12 +163,16 @@ void BM_lps_residual_bar3d(benchmark::State &state) {
   }
   const double nb = static_cast<double>(bm.m->bonds->nbonds);
   // streamed per bond and pass: partner (4 B), length class (1 B), state (1 B)
-  const double bytes = 2.0 * nb * 6.0 + static_cast<double>(p->n) * (2 * 24 + 6 * 8);
+  // (with the weights: own 8 B in both passes, the partner's 8 B in the force pass)
+  const double bytes = 2.0 * nb * 6.0 + (corrected ? 3.0 * nb * 8.0 : 0.0) +
+                       static_cast<double>(p->n) * (2 * 24 + 6 * 8);
   bond_counters(state, nb, bytes);
 }
+void BM_lps_residual_bar3d(benchmark::State &state) { lps_residual(state, false); }
+void BM_lps_residual_moments_bar3d(benchmark::State &state) { lps_residual(state, true); }
 
-void BM_lps_tangent_bar3d(benchmark::State &state) {
-  bar_model bm("desiccation_bar_3d.yaml");
+void lps_tangent(benchmark::State &state, bool corrected) {
+  bar_model bm("desiccation_bar_3d.yaml", corrected);
   pp_csr pat{};
   if (!bm.ok || pp_solid_pattern(bm.solid, &pat)) {
     state.SkipWithError(pp_error_message());
@@ -187,6 +199,8 @@ void BM_lps_tangent_bar3d(benchmark::State &state) {
   state.counters["threads"] = threads();
   pp_csr_free(&pat);
 }
+void BM_lps_tangent_bar3d(benchmark::State &state) { lps_tangent(state, false); }
+void BM_lps_tangent_moments_bar3d(benchmark::State &state) { lps_tangent(state, true); }
 
 // Newton callbacks over the solid alone (no loads: residual = V f).
 struct solid_ctx {
@@ -418,6 +432,8 @@ BENCHMARK(BM_flow_matrix_bar3d)->Name("flow_matrix/bar3d")->Unit(benchmark::kMil
 
 BENCHMARK(BM_lps_residual_bar3d)->Name("lps_residual/bar3d")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_lps_tangent_bar3d)->Name("lps_tangent/bar3d")->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+BENCHMARK(BM_lps_residual_moments_bar3d)->Name("lps_residual_moments/bar3d")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_lps_tangent_moments_bar3d)->Name("lps_tangent_moments/bar3d")->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 BENCHMARK(BM_mech_solve_oblique2d)->Name("mech_solve/oblique2d")->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 BENCHMARK(BM_neighbours_bar3d)->Name("neighbours/bar3d")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_neighbours_block1m)

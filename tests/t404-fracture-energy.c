@@ -21,6 +21,8 @@
  * at m = 3.05, Δ = 0.5 mm).  Asserted: at m = 4 the ±15 % target of the mechanics work,
  * 0.85 ≤ G/G0 ≤ 1.15; at m = 3.05 the present behaviour is pinned, 1.0 ≤ G/G0 ≤ 1.3 (the
  * target is not met there: README says so), and G(m = 4) < G(m = 3.05) (m-convergence).
+ * With `discretization.surface_correction: moments` (weights frozen once bonds break) G stays
+ * within 5 % of the uncorrected value at both ratios (measured 1.215 and 1.067).
  */
 #define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
@@ -53,9 +55,10 @@ static const char *scene =
 static double R[2][MAXR], U[2][MAXR];
 static long broken[MAXR];
 
-static double dcb(const char *exe, const char *ratio) {
-  char dir[] = "/tmp/periporo-t404-XXXXXX", path[1200], cmd[4096], line[8192], set[128];
-  snprintf(set, sizeof set, "--set discretization.horizon_ratio=%s", ratio);
+static double dcb(const char *exe, const char *ratio, const char *correction) {
+  char dir[] = "/tmp/periporo-t404-XXXXXX", path[1200], cmd[4096], line[8192], set[256];
+  snprintf(set, sizeof set, "--set discretization.horizon_ratio=%s --set discretization.surface_correction=%s",
+           ratio, correction);
   CHECK(mkdtemp(dir) != NULL, "mkdtemp");
   snprintf(path, sizeof path, "%s/dcb.yaml", dir);
   FILE *f = fopen(path, "w");
@@ -116,9 +119,9 @@ static double dcb(const char *exe, const char *ratio) {
   long nb = 0;
   for (int r = a + 1; r <= b; ++r) nb += broken[r];
   double da = nb / per_m, G = da > 0 ? D / da : 0;
-  printf("m = %s: crack growth %.2f mm over steps %d..%d, dissipated %.5g J/m, G = %.4f J/m^2 "
+  printf("m = %s, surface_correction %s: crack growth %.2f mm over steps %d..%d, dissipated %.5g J/m, G = %.4f J/m^2 "
          "(G0 = 1)\n",
-         ratio, 1e3 * da, a, b, D, G);
+         ratio, correction, 1e3 * da, a, b, D, G);
   CHECK(da > 0.010, "the crack grew only %g m", da);
   snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
   if (system(cmd) != 0) fprintf(stderr, "could not remove %s\n", dir);
@@ -127,7 +130,14 @@ static double dcb(const char *exe, const char *ratio) {
 
 int main(int argc, char **argv) {
   if (argc < 2) return 1;
-  double g3 = dcb(argv[1], "3.05"), g4 = dcb(argv[1], "4.015");
+  double g3 = dcb(argv[1], "3.05", "none"), g4 = dcb(argv[1], "4.015", "none");
+  double c3 = dcb(argv[1], "3.05", "moments"), c4 = dcb(argv[1], "4.015", "moments");
+  /* the surface correction, its weights frozen at the reference configuration (surface.h):
+   * the pre-crack's faces are corrected, the faces that breakage opens are not, and the
+   * dissipation per unit crack stays the uncorrected one (measured 1.215 / 1.067 against
+   * 1.219 / 1.079) */
+  CHECK(fabs(c3 - g3) <= 0.05 * g3 && fabs(c4 - g4) <= 0.05 * g4,
+        "the correction moves G: %g vs %g (m = 3.05), %g vs %g (m = 4)", c3, g3, c4, g4);
   CHECK(g3 >= 1.0 && g3 <= 1.3, "G / G0 = %g at m = 3.05", g3);
   CHECK(g4 >= 0.85 && g4 <= 1.15, "G / G0 = %g at m = 4", g4);
   CHECK(g4 < g3, "no m-convergence: %g (m = 4) vs %g (m = 3.05)", g4, g3);

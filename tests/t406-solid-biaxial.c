@@ -59,6 +59,15 @@
  * stress within 1 % (2D) / 3 % (3D) of C_eff : ε.  Each tolerance is about 1.2–4 × the
  * measured error.  Checked by hand: scaling the expected C_eff by 1.1 or 0.9, or only κ, or
  * only α, by ±10 %, fails the extrapolated-stress check (and others) in every case.
+ *
+ * With the surface correction (`moments`, surface.h) every plate runs again.  The stress
+ * error falls at every spacing (asserted: below the uncorrected one; measured at the finest
+ * 1.42 / 2.00 % in 2D, 2.83 / 3.99 % in 3D), but the interior strain error rises (1.77 /
+ * 1.75 % in 2D, 4.06 / 3.56 % in 3D at the finest; the interior strain comes out above the
+ * prescribed one, and more so: the free points next to the loaded layers have full families
+ * but partners in the layers' skin, whose weights now differ from 1; not pursued further).
+ * The correction gives each point the bulk energy; it does not make a homogeneous strain an
+ * equilibrium within 2δ of a surface.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -70,6 +79,7 @@
 #include "periporo/newton.h"
 #include "periporo/points.h"
 #include "periporo/solid.h"
+#include "periporo/surface.h"
 
 static const double K_BULK = 2.2e6, MU = 1.67e6; /* Pa, as t402 */
 static const double EPS = 1e-4;                  /* strain magnitude of the loads */
@@ -150,6 +160,9 @@ static double slope(const pp_points *p, const double *u, const uint8_t *in, int 
   return (c * sxu - sx * su) / (c * sxx - sx * sx);
 }
 
+static int corrected; /* the plates with the surface correction's weights (surface.h) */
+static double es_none[2][NCASE][3], eu_none[2][NCASE][3]; /* the uncorrected errors, by dim */
+
 static result plate(int dim, int nw) {
   result res;
   memset(&res, 0, sizeof res);
@@ -169,6 +182,12 @@ static result plate(int dim, int nw) {
   CHECK(pp_solid_create(p, b, K_BULK, MU, 0, &c.s) == 0, "solid");
   if (!c.s) goto done;
   c.p = p;
+  if (corrected) {
+    double *w = malloc((size_t)b->nbonds * sizeof *w);
+    CHECK(w && pp_surface_weights(p, b, w, NULL) == 0 && pp_solid_set_weights(c.s, w) == 0,
+          "surface weights");
+    free(w);
+  }
   pp_solid_set_q(c.s, NULL);
   CHECK(pp_solid_pattern(c.s, &c.pat) == 0, "pattern");
   const size_t nd = (size_t)p->n * dim;
@@ -318,9 +337,9 @@ static void convergence(int dim, const int nws[3], tolerances tol) {
     for (int l = 0; l < 3; ++l) {
       const caseres *c = &r[l].c[k];
       es[l] = stress_error(c), eu[l] = strain_error(dim, c);
-      printf("%dD %s W = %2d: sigma_xx %8.3f  sigma_yy %8.3f Pa (C_eff:eps %8.3f %8.3f), "
+      printf("%dD%s %s W = %2d: sigma_xx %8.3f  sigma_yy %8.3f Pa (C_eff:eps %8.3f %8.3f), "
              "e_sigma %5.2f %%; eps %.4e %.4e",
-             dim, LOAD_NAME[k], nws[l], c->sig_meas[0], c->sig_meas[1], c->sig_eff[0],
+             dim, corrected ? " corrected" : "", LOAD_NAME[k], nws[l], c->sig_meas[0], c->sig_meas[1], c->sig_eff[0],
              c->sig_eff[1], 100 * es[l], c->eps_meas[0], c->eps_meas[1]);
       if (dim == 3) printf(" %.4e (closed %.4e)", c->eps_meas[2], c->eps_eff[2]);
       printf(", e_u %5.2f %%, nonlinearity %.1e\n", 100 * eu[l], c->dev_max);
@@ -333,10 +352,23 @@ static void convergence(int dim, const int nws[3], tolerances tol) {
       sR[a] = c3->sig_meas[a] + (c3->sig_meas[a] - c2->sig_meas[a]) / (ratio - 1);
       eR = fmax(eR, fabs(sR[a] - c3->sig_eff[a]) / nrm);
     }
-    printf("%dD %s: observed order e_sigma %.2f, e_u %.2f; extrapolated sigma %.3f %.3f Pa "
+    printf("%dD%s %s: observed order e_sigma %.2f, e_u %.2f; extrapolated sigma %.3f %.3f Pa "
            "(error %.2f %%); C_eff:eps / C_iso:eps = %.4f %.4f\n",
-           dim, LOAD_NAME[k], os, ou, sR[0], sR[1], 100 * eR, c3->sig_eff[0] / c3->sig_iso[0],
+           dim, corrected ? " corrected" : "", LOAD_NAME[k], os, ou, sR[0], sR[1], 100 * eR, c3->sig_eff[0] / c3->sig_iso[0],
            c3->sig_eff[1] / c3->sig_iso[1]);
+    if (corrected) { /* every plate's stress closer to C_eff : ε than without the correction;
+                        the interior strain is not (printed, see the header) */
+      for (int l = 0; l < 3; ++l) {
+        CHECK(es[l] < es_none[dim - 2][k][l], "W = %d: stress error %g, uncorrected %g", nws[l],
+              es[l], es_none[dim - 2][k][l]);
+        CHECK(r[l].c[k].dev_max < 0.01, "interior field not linear: %g", r[l].c[k].dev_max);
+      }
+      printf("%dD %s, the surface correction: e_sigma %.2f %% (uncorrected %.2f %%), e_u %.2f %% "
+             "(uncorrected %.2f %%) at W = %d\n", dim, LOAD_NAME[k], 100 * es[2],
+             100 * es_none[dim - 2][k][2], 100 * eu[2], 100 * eu_none[dim - 2][k][2], nws[2]);
+      continue;
+    }
+    for (int l = 0; l < 3; ++l) es_none[dim - 2][k][l] = es[l], eu_none[dim - 2][k][l] = eu[l];
     CHECK(es[0] > es[1] && es[1] > es[2], "stress errors do not fall: %g %g %g", es[0], es[1],
           es[2]);
     CHECK(eu[0] > eu[1] && eu[1] > eu[2], "strain errors do not fall: %g %g %g", eu[0], eu[1],
@@ -364,5 +396,8 @@ int main(void) {
   const int n2[3] = {16, 32, 64}, n3[3] = {16, 20, 24}; /* W / Δ; 3D T = W / 2 */
   convergence(2, n2, (tolerances){0.04, 0.015, 0.01});
   convergence(3, n3, (tolerances){0.15, 0.03, 0.03});
+  corrected = 1; /* tolerances unused: each error against its uncorrected twin */
+  convergence(2, n2, (tolerances){0, 0, 0});
+  convergence(3, n3, (tolerances){0, 0, 0});
   return check_status("t406-solid-biaxial");
 }

@@ -18,6 +18,18 @@
  *    threads.
  * The pre-crack's faces are surfaces like any other: the points beside it are corrected, and
  * where it meets a side of the block it makes an edge.
+ *
+ * The flow's factors (pp_surface_flow_weights), on a 2D and a 3D block whose lowest layers
+ * are not porous (a mould floor: the flow's family ends there, the solid's does not):
+ *  - each end's half of the conductances carries a linear pressure's Darcy flux exactly at
+ *    every face and interior point, d Σ_j (f_ij / m_f,i) V_j ξ⊗ξ / x = I to 1e-9;
+ *  - full families keep f = 1 bitwise, bonds to the floor get 0;
+ *  - through pp_flow: the conductances are symmetric bitwise, Σ V_i Q_i = 0 to 1e-13 of
+ *    Σ V |Q| for random pressures (water is conserved), the kernel equals its serial oracle
+ *    to 1e-12, and a quadratic pressure gives Q = k̂ tr H at points 2δ inside (to 1e-9);
+ *  - the whole two-sided flux tensor ½ Σ_j (c_ij / k̂) V_j ξ⊗ξ / x, which the partners' halves
+ *    also enter, is printed against I with and without the correction (not asserted: only
+ *    each point's own half is matched).
  */
 #include <math.h>
 #include <stdlib.h>
@@ -29,6 +41,7 @@
 
 #include "check.h"
 #include "solid_fixture.h"
+#include "periporo/fluid.h"
 #include "periporo/surface.h"
 
 static const pp_crack *crack_now; /* the block's pre-crack, or NULL */
@@ -230,6 +243,139 @@ static void jittered(int side) {
   fixture_free(&fx);
 }
 
+/* ½ Σ_j (c_ij / k̂) V ξ⊗ξ / x − I at point i (c/(k̂ x) = geo): the largest entry. */
+static double flux_tensor_error(const pp_flow *f, pp_idx i) {
+  const pp_points *p = f->p;
+  const pp_bonds *b = f->b;
+  const int dim = p->dim;
+  double K[3][3] = {{0}};
+  for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+    const pp_idx j = b->j[k];
+    double xi[3];
+    for (int e = 0; e < dim; ++e) xi[e] = p->x[e][j] - p->x[e][i];
+    for (int a = 0; a < dim; ++a)
+      for (int c = 0; c < dim; ++c) K[a][c] += 0.5 * f->geo[k] * pp_bond_vfrac(b, k) * p->vol[j] * xi[a] * xi[c];
+  }
+  double e = 0;
+  for (int a = 0; a < dim; ++a)
+    for (int c = 0; c < dim; ++c) e = fmax(e, fabs(K[a][c] - (a == c)));
+  return e;
+}
+
+static void flow_block(int dim, int side, int floor_rows) {
+  fixture fx;
+  const pp_idx ns[3] = {side, side, side};
+  const double h = 1e-3, delta = 3.05 * h;
+  char what[64];
+  snprintf(what, sizeof what, "%dD flow block", dim);
+  if (fixture_make(&fx, dim, ns, h, delta, PP_PARTIAL_NONE, 1, NULL) != 0) {
+    fixture_free(&fx);
+    return;
+  }
+  pp_points *p = fx.p;
+  const pp_bonds *b = fx.b;
+  const int up = dim - 1; /* the floor: the lowest rows along the last axis */
+  const double zfloor = floor_rows * h;
+  for (pp_idx i = 0; i < p->n; ++i)
+    if (p->x[up][i] < zfloor) p->flags[i] &= (uint8_t)~PP_PT_POROUS;
+  double *w = malloc((size_t)b->nbonds * sizeof *w);
+  pp_surface_stats st;
+  CHECK(pp_surface_flow_weights(p, b, w, &st) == 0, "%s: weights", what);
+  pp_flow_params par;
+  memset(&par, 0, sizeof par);
+  par.ret = (pp_retention){.n = 2, .m = 0.5, .air_entry = 1e9, .residual = 0, .maximum = 1};
+  par.conductivity = 1e-7, par.water_density = 1000, par.gravity = 9.81;
+  pp_flow *f0 = NULL, *f1 = NULL;
+  CHECK(pp_flow_create(p, b, &par, 0, &f0) == 0 && pp_flow_create(p, b, &par, 0, &f1) == 0, "flow");
+  CHECK(f1 && pp_flow_set_weights(f1, w) == 0, "%s: set weights", what);
+  if (!f0 || !f1) goto done;
+  double mfb = 0; /* the bulk m_f: the largest */
+  for (pp_idx i = 0; i < p->n; ++i) mfb = fmax(mfb, f0->mf[i]);
+  double lo[3], hi[3];
+  for (int d = 0; d < dim; ++d) lo[d] = 0, hi[d] = side * h;
+  lo[up] = zfloor;
+  int served = 0, bad_half = 0, kept = 1, floor0 = 1, sym = 1, bad_quad = 0, nquad = 0;
+  double worst0 = 0, worst1 = 0;
+  for (pp_idx i = 0; i < p->n; ++i) {
+    if (!(p->flags[i] & PP_PT_POROUS)) continue;
+    int full = fabs(f0->mf[i] - mfb) <= 1e-12 * mfb;
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      const pp_idx j = b->j[k];
+      if (!(p->flags[j] & PP_PT_POROUS)) floor0 &= w[k] == 0.0;
+      else if (full) kept &= w[k] == 1.0;
+      sym &= f1->geo[k] == f1->geo[b->mirror[k]];
+    }
+    if (edge_count(p, i, lo, hi, delta) > 1) continue;
+    ++served;
+    double H[3][3] = {{0}};
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      const pp_idx j = b->j[k];
+      if (!(p->flags[j] & PP_PT_POROUS)) continue;
+      double xi[3], x2 = 0;
+      for (int e = 0; e < dim; ++e) xi[e] = p->x[e][j] - p->x[e][i], x2 += xi[e] * xi[e];
+      const double c = dim * w[k] / f0->mf[i] * p->vol[j] / sqrt(x2);
+      for (int a = 0; a < dim; ++a)
+        for (int e = 0; e < dim; ++e) H[a][e] += c * xi[a] * xi[e];
+    }
+    double e = 0;
+    for (int a = 0; a < dim; ++a)
+      for (int c = 0; c < dim; ++c) e = fmax(e, fabs(H[a][c] - (a == c)));
+    bad_half += e > 1e-9;
+    worst0 = fmax(worst0, flux_tensor_error(f0, i));
+    worst1 = fmax(worst1, flux_tensor_error(f1, i));
+  }
+  printf("%s: %lld points corrected; faces and interior: %d points; the two-sided flux tensor "
+         "off I by %.3f uncorrected, %.3f corrected (largest entry)\n",
+         what, (long long)st.corrected, served, worst0, worst1);
+  CHECK(served > 0 && st.corrected > 0, "%s: nothing served", what);
+  CHECK_EQ(bad_half, 0);
+  CHECK(kept, "%s: a full family's factor changed", what);
+  CHECK(floor0, "%s: a bond to the floor carries flow", what);
+  CHECK(sym, "%s: the conductances are not symmetric", what);
+  /* conservation and the oracle, random pressures */
+  const pp_idx n = p->n;
+  double *pr = calloc((size_t)n, sizeof *pr), *Q = calloc((size_t)n, sizeof *Q);
+  double *Qr = calloc((size_t)n, sizeof *Qr);
+  unsigned long long seed = 3;
+  for (pp_idx i = 0; i < n; ++i) pr[i] = 1e4 * urand(&seed);
+  pp_flow_rate(f1, pr, Q);
+  pp_flow_rate_ref(f1, pr, Qr);
+  double tot = 0, mag = 0, err = 0, big = 0;
+  for (pp_idx i = 0; i < n; ++i) {
+    tot += p->vol[i] * Q[i], mag += p->vol[i] * fabs(Q[i]);
+    err = fmax(err, fabs(Q[i] - Qr[i])), big = fmax(big, fabs(Qr[i]));
+  }
+  CHECK(fabs(tot) <= 1e-13 * mag, "%s: water not conserved: %g of %g", what, tot, mag);
+  CHECK(err <= 1e-12 * big, "%s: kernel vs oracle %g of %g", what, err, big);
+  /* quadratic exactness 2δ inside */
+  const double Hq[3][3] = {{3e6, 1e6, -2e6}, {1e6, -1e6, 5e5}, {-2e6, 5e5, 2e6}};
+  double trH = 0;
+  for (int d = 0; d < dim; ++d) trH += Hq[d][d];
+  for (pp_idx i = 0; i < n; ++i) {
+    double v = 0;
+    for (int a = 0; a < dim; ++a)
+      for (int c = 0; c < dim; ++c) v += 0.5 * Hq[a][c] * p->x[a][i] * p->x[c][i];
+    pr[i] = v;
+  }
+  pp_flow_rate(f1, pr, Q);
+  const double khat = par.conductivity / (par.water_density * par.gravity);
+  for (pp_idx i = 0; i < n; ++i) {
+    int in = 1;
+    for (int d = 0; d < dim; ++d) in &= p->x[d][i] > lo[d] + 2 * delta && p->x[d][i] < hi[d] - 2 * delta;
+    if (!in) continue;
+    ++nquad;
+    bad_quad += fabs(Q[i] - khat * trH) > 1e-9 * fabs(khat * trH);
+  }
+  CHECK(nquad > 0, "%s: no point 2 horizons inside", what);
+  CHECK_EQ(bad_quad, 0);
+  free(pr), free(Q), free(Qr);
+done:
+  pp_flow_destroy(&f0);
+  pp_flow_destroy(&f1);
+  free(w);
+  fixture_free(&fx);
+}
+
 int main(void) {
   block(2, 24, NULL, "2D block");
   block(3, 12, NULL, "3D block");
@@ -237,5 +383,7 @@ int main(void) {
   pp_crack c = {3, {6.0e-3, -1e-3, -1e-3}, {0, 14e-3, 0}, {0, 0, 7e-3}};
   block(3, 12, &c, "3D block with a pre-crack");
   jittered(12);
+  flow_block(2, 24, 3);
+  flow_block(3, 16, 3);
   return check_status("t411-surface-weights");
 }

@@ -88,7 +88,9 @@ typedef struct {
   uint8_t *fracpt; /**< 1 for a fracture point (NULL unless fracture flow is on) */
   double *chat;    /**< per bond: c_ij / x, 0 where no flow; chat[b] == chat[mirror[b]] */
   double *geo;     /**< per bond: d (1/m_f,i + 1/m_f,j) / x, the part of ĉ fixed for the run
-                        (0 where no flow); geo[b] == geo[mirror[b]] */
+                        (0 where no flow); geo[b] == geo[mirror[b]]; with the surface
+                        correction d (f_ij/m_f,i + f_ji/m_f,j) / x */
+  double *fw;      /**< per bond: the surface correction's factor f_ij (surface.h), or NULL */
   const uint8_t *broken; /**< bond states given to the last update (not owned; the fracture
                               condition of pp_flow_rate_ref reads it), NULL if none */
 } pp_flow;
@@ -101,6 +103,12 @@ typedef struct {
 int pp_flow_create(const pp_points *p, const pp_bonds *b, const pp_flow_params *par,
                    int fracture_flow, pp_flow **out);
 void pp_flow_destroy(pp_flow **f);
+
+/**
+ * The surface correction (pp_surface_flow_weights): c_ij = d k̂ (f_ij / m_f,i + f_ji / m_f,j).
+ * Call after pp_flow_create, before any kernel.  @return 0, PP_ERR_NOMEM
+ */
+int pp_flow_set_weights(pp_flow *f, const double *w);
 
 /**
  * Refresh k_r at every point from p, fracture widths and fracture points (when on) from the

@@ -113,6 +113,7 @@ typedef struct {
 
 typedef enum { PP_STRETCH_KINEMATIC, PP_STRETCH_TOTAL } pp_stretch_kind;
 typedef enum { PP_PARTIAL_NONE, PP_PARTIAL_LINEAR } pp_partial_volume;
+enum { PP_SURFACE_SOLID = 1, PP_SURFACE_FLOW = 2 }; /**< disc.surface_correction's bits */
 typedef enum { PP_COUPLING_FIXED_STRESS, PP_COUPLING_PAPER, PP_COUPLING_ITERATED } pp_coupling;
 /** How a breakage cascade is re-solved (solver.cascade). */
 typedef enum { PP_CASCADE_STRICT, PP_CASCADE_INSIDE } pp_cascade;
@@ -134,7 +135,9 @@ typedef struct pp_scene {
     double spacing;       /**< Δ, m, > 0 */
     double horizon_ratio; /**< δ/Δ, ≥ 1, default 3.05 */
     pp_partial_volume partial_volume; /**< default none */
-    int surface_correction; /**< 0 `none` (the paper's model), 1 `moments` (surface.h) */
+    int surface_correction; /**< bits PP_SURFACE_SOLID, PP_SURFACE_FLOW (surface.h): 0 `none`
+                                 (the paper's model), both `moments`, one `moments_solid` or
+                                 `moments_flow` */
     double jitter;        /**< largest shift of a point from its site per axis, m, ≤ Δ/4 */
     int seed;             /**< seed of the shifts, ≥ 0, default 1 */
     pp_src src;

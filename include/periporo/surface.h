@@ -55,6 +55,20 @@ typedef struct {
  */
 int pp_surface_weights(const pp_points *p, const pp_bonds *b, double *w, pp_surface_stats *st);
 
+/**
+ * The flow's correction: per directed bond a factor f[k] on the conductance's own half, the
+ * bond's conductance becoming c_ij = d k̂ (f_ij / m_f,i + f_ji / m_f,j) (fluid.h; 1 without the
+ * correction).  f = c m_f,i / m_f,bulk, with c the weights that give the family of porous
+ * partners the bulk's second flow moment Σ c V ξ⊗ξ / x (by the same entropy method as the
+ * solid's): then each end's half of the conductances carries a linear pressure's Darcy flux
+ * exactly, (d / m_f,bulk) Σ_j c_ij V_j ξ⊗ξ / x = I, at every face point as in the interior,
+ * and the conductance stays symmetric (water is conserved).  Bonds to non-porous partners get
+ * 0; full families exactly 1.
+ * @return 0, PP_ERR_NOMEM
+ */
+int pp_surface_flow_weights(const pp_points *p, const pp_bonds *b, double *w,
+                            pp_surface_stats *st);
+
 #ifdef __cplusplus
 }
 #endif

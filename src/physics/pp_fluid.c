@@ -175,6 +175,7 @@ void pp_flow_destroy(pp_flow **pf) {
   free(f->fracpt);
   free(f->chat);
   free(f->geo);
+  free(f->fw);
   free(f);
   *pf = NULL;
 }
@@ -224,15 +225,31 @@ static void geometry(pp_flow *f) {
   const pp_points *p = f->p;
   const pp_idx n = f->n;
   const double dim = (double)f->dim;
-  const double *mf = f->mf;
+  const double *mf = f->mf, *fw = f->fw;
   double *geo = f->geo;
-#pragma omp parallel for default(none) shared(b, p, n, dim, mf, geo) schedule(static)
+#pragma omp parallel for default(none) shared(b, p, n, dim, mf, fw, geo) schedule(static)
   for (pp_idx i = 0; i < n; ++i)
     for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
       const pp_idx j = b->j[k];
       const int flows = porous(p, i) && mf[i] > 0 && porous(p, j) && mf[j] > 0;
-      geo[k] = flows ? dim * (1.0 / mf[i] + 1.0 / mf[j]) / pp_bond_len(b, k) : 0.0;
+      if (!flows) {
+        geo[k] = 0.0;
+      } else if (fw) { /* the surface correction: each end's own half (surface.h) */
+        geo[k] = dim * (fw[k] / mf[i] + fw[b->mirror[k]] / mf[j]) / pp_bond_len(b, k);
+      } else {
+        geo[k] = dim * (1.0 / mf[i] + 1.0 / mf[j]) / pp_bond_len(b, k);
+      }
     }
+}
+
+int pp_flow_set_weights(pp_flow *f, const double *w) {
+  free(f->fw);
+  f->fw = NULL;
+  PP_CALL(pp_alloc((size_t)f->b->nbonds + 1, sizeof(double), (void **)&f->fw, "flow weights"));
+  memcpy(f->fw, w, (size_t)f->b->nbonds * sizeof *w);
+  geometry(f);
+  conductances(f);
+  return 0;
 }
 
 /*
@@ -496,7 +513,8 @@ void pp_flow_rate_ref(const pp_flow *f, const double *pr, double *Q) {
         const double kf = krij * abar * abar / (12.0 * par->viscosity);
         if (kf > khat) khat = kf;
       }
-      const double c = dim * khat * (1.0 / mfi + 1.0 / mfj);
+      const double fi = f->fw ? f->fw[k] : 1.0, fj = f->fw ? f->fw[b->mirror[k]] : 1.0;
+      const double c = dim * khat * (fi / mfi + fj / mfj);
       Q[i] += c * (phi_j - phi_i) / x * p->vol[j] * pp_bond_vfrac(b, k);
     }
   }

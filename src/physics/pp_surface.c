@@ -39,27 +39,53 @@
 #define MAX_NEWTON 100
 #define MAX_EXPONENT 40.0
 
-/* The distinct index quadruples a ≤ b ≤ c ≤ d of a symmetric fourth-order tensor. */
-static int quadruples(int dim, int q[NQ_MAX][4]) {
+/* The distinct index tuples a ≤ b (≤ c ≤ d) of a symmetric tensor of order 2 or 4. */
+static int tuples(int dim, int order, int q[NQ_MAX][4]) {
   int n = 0;
   for (int a = 0; a < dim; ++a)
-    for (int b = a; b < dim; ++b)
+    for (int b = a; b < dim; ++b) {
+      if (order == 2) {
+        q[n][0] = a, q[n][1] = b, ++n;
+        continue;
+      }
       for (int c = b; c < dim; ++c)
         for (int d = c; d < dim; ++d) q[n][0] = a, q[n][1] = b, q[n][2] = c, q[n][3] = d, ++n;
+    }
   return n;
 }
 
-/* The monomials of bond k of point i, and its ν. */
-static double monomials(const pp_points *p, const pp_bonds *b, pp_idx i, int64_t k, int nq,
-                        int qd[NQ_MAX][4], double inv_delta, double inv_vol, double *q) {
-  const int dim = p->dim;
-  const pp_idx j = b->j[k];
+typedef struct {
+  const pp_points *p;
+  const pp_bonds *b;
+  int order;            /* 4: the solid's Σ W V ξ⊗ξ⊗ξ⊗ξ / x²; 2: the flow's Σ W V ξ⊗ξ / x */
+  const uint8_t *which; /* a point flag both ends of a bond must have (NULL: every bond) */
+  uint8_t flag;
+  int nq;
+  int qd[NQ_MAX][4];
+  double inv_delta, inv_vol;
+} family;
+
+static inline int counts(const family *F, pp_idx i, pp_idx j) {
+  return !F->which || ((F->which[i] & F->flag) && (F->which[j] & F->flag));
+}
+
+/* The monomials of bond k of point i, and its ν (0 for a bond that does not count). */
+static double monomials(const family *F, pp_idx i, int64_t k, double *q) {
+  const pp_points *p = F->p;
+  const int dim = p->dim, nq = F->nq;
+  const pp_idx j = F->b->j[k];
   double xi[3], x2 = 0;
   for (int d = 0; d < dim; ++d) xi[d] = p->x[d][j] - p->x[d][i], x2 += xi[d] * xi[d];
-  /* (x/δ)² n_a n_b n_c n_d = ξ_a ξ_b ξ_c ξ_d / (x² δ²) */
-  const double sc = inv_delta * inv_delta / x2;
-  for (int a = 0; a < nq; ++a) q[a] = xi[qd[a][0]] * xi[qd[a][1]] * xi[qd[a][2]] * xi[qd[a][3]] * sc;
-  return pp_bond_vfrac(b, k) * p->vol[j] * inv_vol;
+  if (F->order == 2) { /* (x/δ) n_a n_b = ξ_a ξ_b / (x δ) */
+    const double sc = F->inv_delta / sqrt(x2);
+    for (int a = 0; a < nq; ++a) q[a] = xi[F->qd[a][0]] * xi[F->qd[a][1]] * sc;
+  } else { /* (x/δ)² n_a n_b n_c n_d = ξ_a ξ_b ξ_c ξ_d / (x² δ²) */
+    const double sc = F->inv_delta * F->inv_delta / x2;
+    for (int a = 0; a < nq; ++a)
+      q[a] = xi[F->qd[a][0]] * xi[F->qd[a][1]] * xi[F->qd[a][2]] * xi[F->qd[a][3]] * sc;
+  }
+  if (!counts(F, i, j)) return 0.0;
+  return pp_bond_vfrac(F->b, k) * p->vol[j] * F->inv_vol;
 }
 
 /* Solve H x = r in place (H symmetric positive definite, n × n, row-major; overwritten). */
@@ -193,45 +219,48 @@ static double point_weights(const double *nu, const double *Q, int64_t nb, int n
   return mis;
 }
 
-int pp_surface_weights(const pp_points *p, const pp_bonds *b, double *w, pp_surface_stats *st) {
-  const int dim = p->dim;
+/* c per bond (1 exactly where the family already has the bulk moments; 0 for bonds that do
+ * not count) into w, and per point m (Σ ν (x/δ)^(order−2)... the trace measure of the family:
+ * Σ ν (x/δ)² for order 4, Σ ν (x/δ) for order 2) before the correction into m0, after it into m1. */
+static int family_weights(const family *F, double *w, double *mb_out, pp_surface_stats *st) {
+  const pp_points *p = F->p;
+  const pp_bonds *b = F->b;
   const pp_idx n = p->n;
-  int qd[NQ_MAX][4];
-  const int nq = quadruples(dim, qd);
-  const double inv_delta = 1.0 / b->horizon, inv_vol = pow(inv_delta, dim);
+  const int nq = F->nq;
   int rc = 0;
-  double *M4 = NULL, *m = NULL;
-  PP_TRY(rc, pp_alloc((size_t)n * nq + 1, sizeof(double), (void **)&M4, "surface moments"));
+  double *M = NULL, *m = NULL;
+  PP_TRY(rc, pp_alloc((size_t)n * nq + 1, sizeof(double), (void **)&M, "surface moments"));
   PP_TRY(rc, pp_alloc((size_t)n + 1, sizeof(double), (void **)&m, "surface moments"));
-  /* each point's moments, and its m (in the same units: Σ ν (x/δ)²) */
-#pragma omp parallel for default(none) shared(p, b, n, nq, qd, inv_delta, inv_vol, M4, m) \
-    schedule(static)
+  /* each point's moments, and its trace (m in units of δ^(d+2), m_f in δ^(d+1)) */
+#pragma omp parallel for default(none) shared(F, b, n, nq, M, m) schedule(static)
   for (pp_idx i = 0; i < n; ++i) {
     double q[NQ_MAX], acc[NQ_MAX] = {0}, mm = 0;
     for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
-      const double nu = monomials(p, b, i, k, nq, qd, inv_delta, inv_vol, q);
+      const double nu = monomials(F, i, k, q);
       for (int a = 0; a < nq; ++a) acc[a] += nu * q[a];
-      const double x = pp_bond_len(b, k) * inv_delta;
-      mm += nu * x * x;
+      const double x = pp_bond_len(b, k) * F->inv_delta;
+      mm += nu * (F->order == 2 ? x : x * x);
     }
-    for (int a = 0; a < nq; ++a) M4[(size_t)i * nq + a] = acc[a];
+    for (int a = 0; a < nq; ++a) M[(size_t)i * nq + a] = acc[a];
     m[i] = mm;
   }
   /* the bulk: the mean over the fullest families, in point order */
-  double mmax = 0, T[NQ_MAX] = {0}, cnt = 0, tscale = 0;
+  double mmax = 0, T[NQ_MAX] = {0}, cnt = 0, tscale = 0, mb = 0;
   for (pp_idx i = 0; i < n; ++i) mmax = fmax(mmax, m[i]);
   const double full = (b->cls ? FULL_LATTICE : FULL_CLOUD) * mmax;
   for (pp_idx i = 0; i < n; ++i)
     if (m[i] >= full && mmax > 0) {
-      for (int a = 0; a < nq; ++a) T[a] += M4[(size_t)i * nq + a];
+      for (int a = 0; a < nq; ++a) T[a] += M[(size_t)i * nq + a];
+      mb += m[i];
       cnt += 1;
     }
   for (int a = 0; a < nq; ++a) T[a] = cnt > 0 ? T[a] / cnt : 0, tscale = fmax(tscale, fabs(T[a]));
+  if (mb_out) *mb_out = cnt > 0 ? mb / cnt : 0;
   int64_t corrected = 0;
   double worst = 0, cmin = 1, cmax = 1;
   pp_idx worst_point = -1;
   int err = 0;
-#pragma omp parallel default(none) shared(p, b, n, nq, qd, inv_delta, inv_vol, M4, T, tscale, w, err) \
+#pragma omp parallel default(none) shared(F, b, n, nq, M, m, T, tscale, w, err) \
     reduction(+ : corrected) reduction(min : cmin) reduction(max : cmax)
   {
     int64_t cap = 0;
@@ -240,10 +269,10 @@ int pp_surface_weights(const pp_points *p, const pp_bonds *b, double *w, pp_surf
     for (pp_idx i = 0; i < n; ++i) {
       const int64_t nb = b->ptr[i + 1] - b->ptr[i];
       double mis = 0;
-      for (int a = 0; a < nq; ++a) mis = fmax(mis, fabs(M4[(size_t)i * nq + a] - T[a]));
-      if (nb == 0 || mis <= SAME_MOMENTS * tscale) {
-        for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) w[k] = pp_bond_vfrac(b, k);
-        M4[(size_t)i * nq] = 0; /* reused below as the mismatch left */
+      for (int a = 0; a < nq; ++a) mis = fmax(mis, fabs(M[(size_t)i * nq + a] - T[a]));
+      if (nb == 0 || m[i] == 0 || mis <= SAME_MOMENTS * tscale) {
+        for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) w[k] = counts(F, i, b->j[k]) ? 1.0 : 0.0;
+        M[(size_t)i * nq] = 0; /* reused below as the mismatch left */
         continue;
       }
       if (nb > cap) {
@@ -259,11 +288,14 @@ int pp_surface_weights(const pp_points *p, const pp_bonds *b, double *w, pp_surf
           continue;
         }
       }
-      for (int64_t k = 0; k < nb; ++k)
-        nu[k] = monomials(p, b, i, b->ptr[i] + k, nq, qd, inv_delta, inv_vol, Q + k * nq);
-      M4[(size_t)i * nq] = point_weights(nu, Q, nb, nq, T, tscale, c) / tscale;
+      for (int64_t k = 0; k < nb; ++k) nu[k] = monomials(F, i, b->ptr[i] + k, Q + k * nq);
+      M[(size_t)i * nq] = point_weights(nu, Q, nb, nq, T, tscale, c) / tscale;
       for (int64_t k = 0; k < nb; ++k) {
-        w[b->ptr[i] + k] = pp_bond_vfrac(b, b->ptr[i] + k) * c[k];
+        if (nu[k] == 0) {
+          w[b->ptr[i] + k] = 0.0;
+          continue;
+        }
+        w[b->ptr[i] + k] = c[k];
         cmin = fmin(cmin, c[k]);
         cmax = fmax(cmax, c[k]);
       }
@@ -273,10 +305,53 @@ int pp_surface_weights(const pp_points *p, const pp_bonds *b, double *w, pp_surf
   }
   if (err) PP_FAIL(rc, PP_ERR_NOMEM, "out of memory for the surface weights");
   for (pp_idx i = 0; i < n; ++i)
-    if (M4[(size_t)i * nq] > worst) worst = M4[(size_t)i * nq], worst_point = i;
+    if (M[(size_t)i * nq] > worst) worst = M[(size_t)i * nq], worst_point = i;
   if (st) *st = (pp_surface_stats){corrected, worst, worst_point, cmin, cmax};
 fail:
-  free(M4);
+  free(M);
   free(m);
   return rc;
+}
+
+static void family_init(family *F, const pp_points *p, const pp_bonds *b, int order) {
+  memset(F, 0, sizeof *F);
+  F->p = p, F->b = b, F->order = order;
+  F->nq = tuples(p->dim, order, F->qd);
+  F->inv_delta = 1.0 / b->horizon;
+  F->inv_vol = pow(F->inv_delta, p->dim);
+}
+
+int pp_surface_weights(const pp_points *p, const pp_bonds *b, double *w, pp_surface_stats *st) {
+  family F;
+  family_init(&F, p, b, 4);
+  PP_CALL(family_weights(&F, w, NULL, st));
+  for (int64_t k = 0; k < b->nbonds; ++k) w[k] *= pp_bond_vfrac(b, k); /* W = β c */
+  return 0;
+}
+
+int pp_surface_flow_weights(const pp_points *p, const pp_bonds *b, double *w,
+                            pp_surface_stats *st) {
+  family F;
+  family_init(&F, p, b, 2);
+  F.which = p->flags;
+  F.flag = PP_PT_POROUS;
+  double mb = 0;
+  PP_CALL(family_weights(&F, w, &mb, st));
+  /* f = c m_f,i / m_f,bulk, so that d f_ij / m_f,i = d c_ij / m_f,bulk; 1 where c is 1 and the
+   * family is full (the interior keeps its conductances bitwise) */
+  const pp_idx n = p->n;
+#pragma omp parallel for default(none) shared(p, b, n, w, mb, F) schedule(static)
+  for (pp_idx i = 0; i < n; ++i) {
+    double mf = 0;
+    int all1 = 1;
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      if (!counts(&F, i, b->j[k])) continue;
+      mf += pp_bond_len(b, k) * p->vol[b->j[k]] * pp_bond_vfrac(b, k);
+      all1 &= w[k] == 1.0;
+    }
+    const double r = mf * F.inv_vol * F.inv_delta / mb;
+    if (all1 && fabs(r - 1) <= SAME_MOMENTS) continue;
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) w[k] *= r;
+  }
+  return 0;
 }

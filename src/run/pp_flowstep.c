@@ -13,6 +13,7 @@
 
 #include "periporo/cholesky.h"
 #include "periporo/error.h"
+#include "periporo/surface.h"
 
 #define PICARD_MAX 60      /* stage-2 iterations before the step is cut */
 #define PICARD_RTOL 1e-12  /* Σ|R| relative to the pore volume (m³ of water per step) */
@@ -127,6 +128,17 @@ static double pressure_bound(const pp_scene *s, double kappa, double Kw, double 
   return BOUND_FACTOR * scale;
 }
 
+/* `discretization.surface_correction` with the flow: each end's half of the conductances
+ * from the reference families of porous partners (surface.h). */
+static int flow_weights(pp_flow *flow) {
+  double *w = NULL;
+  PP_CALL(pp_alloc((size_t)flow->b->nbonds + 1, sizeof(double), (void **)&w, "flow weights"));
+  int rc = pp_surface_flow_weights(flow->p, flow->b, w, NULL);
+  if (rc == 0) rc = pp_flow_set_weights(flow, w);
+  free(w);
+  return rc;
+}
+
 int pp_flowstep_create(const pp_scene *s, const pp_points *p, const pp_bonds *b, double kappa,
                        const double *kfac, pp_flowstep **out) {
   int rc = 0;
@@ -158,6 +170,7 @@ int pp_flowstep_create(const pp_scene *s, const pp_points *p, const pp_bonds *b,
   if (s->physics.gravity) par.gravity_vec[f->dim - 1] = -GRAVITY;
   par.viscosity = s->mat.water_viscosity;
   PP_TRY(rc, pp_flow_create(p, b, &par, s->physics.fracture_flow, &f->flow));
+  if (s->disc.surface_correction & PP_SURFACE_FLOW) PP_TRY(rc, flow_weights(f->flow));
   const size_t n = (size_t)p->cap;
   PP_TRY(rc, pp_alloc(n, sizeof(int32_t), (void **)&f->dof, "flow DOF map"));
   PP_TRY(rc, pp_alloc(n, 1, (void **)&f->fixedp, "pressure conditions"));

@@ -206,7 +206,7 @@ int run_setup(run *r) {
   if (s->physics.mechanics) {
     PP_CALL(pp_solid_create(r->p, r->b, s->mat.bulk_modulus, s->mat.shear_modulus,
                             s->physics.fracture, &r->solid));
-    if (s->disc.surface_correction) PP_CALL(surface_weights(r));
+    if (s->disc.surface_correction & PP_SURFACE_SOLID) PP_CALL(surface_weights(r));
     int scaled = 0;
     for (int k = 0; k < s->nboxes; ++k) scaled |= s->boxes[k].stiffness_factor != 1.0;
     if (scaled) { /* only then: a uniform body keeps no factors */

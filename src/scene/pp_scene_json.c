@@ -278,7 +278,8 @@ char *pp_scene_to_json(const pp_scene *s) {
   put(&b, ",");
   put_num(&b, "horizon_ratio", s->disc.horizon_ratio);
   put(&b, ",\"partial_volume\":\"%s\",", partial[s->disc.partial_volume == PP_PARTIAL_LINEAR]);
-  put(&b, "\"surface_correction\":\"%s\",", s->disc.surface_correction ? "moments" : "none");
+  static const char *const surface[4] = {"none", "moments_solid", "moments_flow", "moments"};
+  put(&b, "\"surface_correction\":\"%s\",", surface[s->disc.surface_correction & 3]);
   put_num(&b, "jitter", s->disc.jitter);
   put(&b, ",\"seed\":%d}", s->disc.seed);
   put_material(&b, s);

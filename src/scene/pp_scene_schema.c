@@ -102,10 +102,11 @@ static const pp_key_def keys[] = {
      DEF(3.05), .def = "3.05", .meaning = "horizon / spacing"},
     {.path = "discretization.partial_volume", .kind = PP_K_ENUM, .choices = "none,linear",
      .def = "none", .meaning = "partial-volume correction of bonds near the horizon edge"},
-    {.path = "discretization.surface_correction", .kind = PP_K_ENUM, .choices = "none,moments",
-     .def = "none",
-     .meaning = "correction of the solid near surfaces: none (the paper's model) or moments "
-                "(bond weights giving every family the bulk family's fourth moment)"},
+    {.path = "discretization.surface_correction", .kind = PP_K_ENUM,
+     .choices = "none,moments,moments_solid,moments_flow", .def = "none",
+     .meaning = "correction near surfaces: none (the paper's model), moments (bond weights "
+                "giving every family the bulk family's moments, in the solid and the flow), "
+                "or in one of them only"},
     {.path = "discretization.jitter", .kind = PP_K_NUM, D_LEN, .lo_kind = '[', .lo = 0, DEF(0),
      .def = "0 m",
      .meaning = "largest random shift of a point from its lattice site, per axis (<= spacing/4)"},

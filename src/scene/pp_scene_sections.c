@@ -229,7 +229,10 @@ int pp_scene_read_disc(pp_scene_ctx *c, const pp_sect *root) {
   int pv = 0;
   PP_CALL(pp_scene_read_enum(&ds, "partial_volume", false, &pv));
   s->disc.partial_volume = pv == 1 ? PP_PARTIAL_LINEAR : PP_PARTIAL_NONE;
-  PP_CALL(pp_scene_read_enum(&ds, "surface_correction", false, &s->disc.surface_correction));
+  int sc = 0; /* none, moments, moments_solid, moments_flow */
+  PP_CALL(pp_scene_read_enum(&ds, "surface_correction", false, &sc));
+  static const int bits[4] = {0, PP_SURFACE_SOLID | PP_SURFACE_FLOW, PP_SURFACE_SOLID, PP_SURFACE_FLOW};
+  s->disc.surface_correction = bits[sc];
   PP_CALL(pp_scene_read_num(&ds, "jitter", false, &s->disc.jitter));
   PP_CALL(pp_scene_read_int(&ds, "seed", false, &s->disc.seed));
   if (s->disc.jitter > 0.25 * s->disc.spacing)
