@@ -163,8 +163,8 @@ void lps_residual(benchmark::State &state, bool corrected) {
   }
   const double nb = static_cast<double>(bm.m->bonds->nbonds);
   // streamed per bond and pass: partner (4 B), length class (1 B), state (1 B)
-  // (with the weights: own 8 B in both passes, the partner's 8 B in the force pass)
-  const double bytes = 2.0 * nb * 6.0 + (corrected ? 3.0 * nb * 8.0 : 0.0) +
+  // (with the weights: own 4 B in both passes, the partner's 4 B in the force pass)
+  const double bytes = 2.0 * nb * 6.0 + (corrected ? 3.0 * nb * 4.0 : 0.0) +
                        static_cast<double>(p->n) * (2 * 24 + 6 * 8);
   bond_counters(state, nb, bytes);
 }

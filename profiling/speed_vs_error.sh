@@ -16,7 +16,8 @@
 #  - tolerance: the wing crack at 3 mm and 10 s steps with the Newton tolerance 1e-4 … 1e-10,
 #    against 1e-12 at the same step (the solver's share of the error).
 #  - terzaghi: saturated consolidation, time.step 111 s … 0.1 s, default coupling and
-#    `paper` beside it; error = largest |p − p_exact| over the probe line at T = 0.5
+#    `paper` beside it, and the default coupling with `discretization.surface_correction:
+#    moments`; error = largest |p − p_exact| over the probe line at T = 0.5
 #    (t = 111 s) relative to the 10 kPa load, p_exact the analytic series (evaluated here
 #    from the scene's K, μ, k_w, ρ_w and height).
 #  - bar4mm: the 3D bar at 4 mm (a coarse variant: 3 soil layers) to 1 h (drying, the
@@ -183,6 +184,11 @@ for c in fixed_stress paper; do
       --set 'output.times=[111 s]')
     echo "terzaghi $c,time.step=${dt}s,$w,$(terzaghi_error "$TMP/tz_${c}_$dt" 111)" >> "$CSV.tmp"
   done
+done
+for dt in 111 55.5 11.1 1 0.1; do # the surface correction, default coupling
+  w=$(run tz_moments_$dt "$TZ" --set time.step=${dt}s --set time.end=111s \
+    --set 'output.times=[111 s]' --set discretization.surface_correction=moments)
+  echo "terzaghi moments,time.step=${dt}s,$w,$(terzaghi_error "$TMP/tz_moments_$dt" 111)" >> "$CSV.tmp"
 done
 fi
 

@@ -12,8 +12,9 @@
  *    homogeneous strain to 1e-9;
  *  - points whose family is full keep W = β bitwise (the interior model is unchanged);
  *  - on the lattice, each such point's uniaxial modulus and Poisson ratio from its weighted
- *    family (pp_solid_uniaxial_moduli) equal a bulk point's to 1e-9: the energy is the
- *    bulk's for every homogeneous strain, not only its moments;
+ *    family (pp_solid_uniaxial_moduli) equal a bulk point's to 1e-6 (the solid holds the
+ *    weights in float, 6e-8 each): the energy is the bulk's for every homogeneous strain, not
+ *    only its moments;
  *  - every weight is positive and finite, and the weights are bitwise the same at 1 and 2
  *    threads.
  * The pre-crack's faces are surfaces like any other: the points beside it are corrected, and
@@ -178,7 +179,7 @@ static void check_block(fixture *fx, const char *what, const double *lo, const d
     if (lattice) {
       double Ei, nui;
       pp_solid_uniaxial_moduli(fx->s, i, &Ei, &nui);
-      bad_energy += fabs(Ei - Eb) > 1e-9 * Eb || fabs(nui - nub) > 1e-9;
+      bad_energy += fabs(Ei - Eb) > 1e-6 * Eb || fabs(nui - nub) > 1e-6;
     }
   }
   printf("%s: %lld points corrected of %lld; faces and interior: %d points, worst moment "

@@ -57,6 +57,11 @@
  *     reference's ρ_w φ W ∫ (S_r,0 − S_r) dy to 3e-4 (measured 3.4e-5: one column stands for
  *     the strip, whose lateral variation is 4e-5 of s in the interior); history.csv's
  *     water_mass loss equals q_e W t ρ_w, the reference's outflow, to 1e-9 relative.
+ *  7. With `discretization.surface_correction: moments` the strip conducts k_w (β = 1: each
+ *     end's own half of the conductances carries a linear pressure's flux, and summed over a
+ *     cut the two-sided flux is the sum of the own halves): against the plain k_w reference
+ *     the tolerances of 3 and 5 hold (measured interior 7.9e-4, span 6.4e-4, face 0.25 of the
+ *     drop over a horizon, water lost 2.1e-4), where the uncorrected run is 9 % off in span.
  *  6. Negative check (cheap: 2 s): the same scene with k_w = 2e-7 m/s fails 3 by far (span
  *     error 0.50 against 2e-3, interior error 1.4e-2 against 1e-3).  Measured by hand, each
  *     fails 3: k_w = 1.1e-7 m/s (span 9.0e-2, interior 2.8e-3), k_w = 5e-8 m/s (span 0.97),
@@ -435,6 +440,26 @@ int main(int argc, char **argv) {
     const double out = RHOW * QEVAP * WIDTH * tout[o];
     CHECK(fabs(w0 - base.water[o] - out) <= 1e-9 * out, "t %g: water lost %.12g vs %.12g",
           tout[o], w0 - base.water[o], out);
+  }
+
+  /* 7. the surface correction (surface.h): each end's half of the conductances carries a
+   * linear pressure's flux, so the flux summed over a horizontal cut is exactly the
+   * continuum's (Σ_i of the two-sided tensor = Σ_i of the own halves, each I): the strip
+   * conducts k_w, and the run meets the plain k_w reference within the tolerances the
+   * uncorrected run meets at β k_w (measured 7.9e-4, 6.4e-4 and 0.25 of the drop) */
+  static ppres corr;
+  CHECK_EQ(run("corrected", "--set discretization.surface_correction=moments"), 0);
+  CHECK_EQ(read_run("corrected", &corr), NOUT * NPROBE);
+  const errs ec = compare(&corr, &kw, "k_w, corrected", 0);
+  CHECK(ec.interior <= TOL_INT, "corrected: interior suction error %g vs k_w", ec.interior);
+  CHECK(ec.span <= TOL_SPAN, "corrected: interior span error %g vs k_w", ec.span);
+  CHECK(ec.top_frac <= TOP_FRAC, "corrected: face suction error %g of the drop over a horizon",
+        ec.top_frac);
+  CHECK(ec.lost <= TOL_LOST, "corrected: water lost from S_r: error %g", ec.lost);
+  for (int o = 0; o < NOUT; ++o) {
+    const double out = RHOW * QEVAP * WIDTH * tout[o];
+    CHECK(fabs(w0 - corr.water[o] - out) <= 1e-9 * out, "corrected, t %g: water lost %.12g vs %.12g",
+          tout[o], w0 - corr.water[o], out);
   }
 
   /* 6. twice the conductivity must fail the comparison by far */

@@ -20,7 +20,13 @@
  *  - `solver.coupling: paper` beside it: accurate at the small step (e ≤ 0.10 at T = 0.1,
  *    Δt = 0.1 s; measured 0.085) and off at the large one (e > 0.3 at T = 0.1, Δt = 11.1 s;
  *    measured 0.94: the explicit predictor carries Δt Q_n/χ, which MODEL.md says drifts once
- *    Δt λ/χ ≫ 1).
+ *    Δt λ/χ ≫ 1);
+ *  - `discretization.surface_correction: moments` at Δt = 1 s: closer to the series at each
+ *    output time than the uncorrected run (measured 0.037 / 0.026 / 0.012 against 0.068 /
+ *    0.046 / 0.020).  What is left is not the skin's constants: in the first step the
+ *    undrained pressure already sits 14 % low two rows above the base (the stiff water turns
+ *    the PD skin's unbalanced forces near the held base into pressure), a deficit that then
+ *    spreads up the column.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
@@ -53,6 +59,8 @@ static double exact(double y, double t) {
   return s;
 }
 
+static const char *extra = ""; /* more --set options for the next runs */
+
 static result run(const char *exe, const char *dir, const char *coupling, const char *step,
                   const char *end) {
   result r;
@@ -60,9 +68,9 @@ static result run(const char *exe, const char *dir, const char *coupling, const 
   char cmd[4096], path[1200];
   snprintf(cmd, sizeof cmd,
            "%s run ../inputs/terzaghi_1d.yaml --quiet -o %s --set solver.coupling=%s "
-           "--set time.step=%s --set time.end=%s %s > %s.log 2>&1",
+           "--set time.step=%s --set time.end=%s %s %s > %s.log 2>&1",
            exe, dir, coupling, step, end,
-           strcmp(end, "22.2s") == 0 ? "--set 'output.times=[22.2 s]'" : "", dir);
+           strcmp(end, "22.2s") == 0 ? "--set 'output.times=[22.2 s]'" : "", extra, dir);
   int st = system(cmd);
   r.ok = WIFEXITED(st) && WEXITSTATUS(st) == 0;
   if (!r.ok) return r;
@@ -131,6 +139,17 @@ int main(int argc, char **argv) {
   CHECK(pa[0].ok && err_exact(&pa[0], 0) <= 0.10, "paper at 0.1 s: error %g", err_exact(&pa[0], 0));
   CHECK(!pa[2].ok || err_exact(&pa[2], 0) > 0.3, "paper at 11.1 s is accurate (%g): the test's premise",
         err_exact(&pa[2], 0));
+  /* the surface correction at 1 s: closer to the series at every output */
+  extra = "--set discretization.surface_correction=moments";
+  snprintf(dir, sizeof dir, "%s/moments-1s", root);
+  const result mo = run(argv[1], dir, "fixed_stress", "1s", "222s");
+  CHECK(mo.ok, "the corrected run did not complete");
+  printf("dt = 1s     surface_correction moments e(T=0.1, 0.5, 1) = %.4f %.4f %.4f (none: %.4f %.4f "
+         "%.4f)\n", err_exact(&mo, 0), err_exact(&mo, 1), err_exact(&mo, 2), err_exact(&fs[1], 0),
+         err_exact(&fs[1], 1), err_exact(&fs[1], 2));
+  for (int k = 0; k < NT; ++k)
+    CHECK(err_exact(&mo, k) < err_exact(&fs[1], k), "corrected: error %g at t = %g s, none %g",
+          err_exact(&mo, k), T_OUT[k], err_exact(&fs[1], k));
   if (!check_failures_) {
     snprintf(dir, sizeof dir, "rm -rf '%s'", root);
     if (system(dir) != 0) fprintf(stderr, "could not remove %s\n", root);

@@ -58,6 +58,9 @@
  *  - `solver.coupling: paper` beside it: accurate at the small step (Δt = 5 ms to t = 3 s:
  *    e ≤ 0.10, measured 0.055); at 0.5 s it is printed (e ≈ 1: the explicit predictor drifts);
  *  - 1 and 2 threads agree to 1e-9 p0 (measured: identical);
+ *  - `discretization.surface_correction: moments` at 0.5 s: e below the uncorrected run's
+ *    (measured 0.049 against 0.065; the issue's 3 % is not reached: the pressure's skins at the
+ *    plate and the base are boundary conditions, not constants), equal at 1 and 2 threads;
  *  - the rigid key's errors: rigid on a prescribed component (located at the later key) and
  *    a rigid region in two pieces (tests/scenes/t507-split-plate.yaml, located at the region).
  *  - the default at Δt = 0.05 s (9e-4), to t = 5 s: e ≤ 0.10 (measured 0.03).  This step
@@ -406,6 +409,20 @@ int main(int argc, char **argv) {
   printf("1 vs 2 threads: %.2e p0\n", eth);
   CHECK(th1.ok && th2.ok && th1.nt == 3 && th2.nt == 3 && eth <= 1e-9,
         "1 and 2 threads differ by %g p0", eth);
+
+  /* ---- the surface correction at 0.5 s: closer to the series; 1 and 2 threads equal */
+  snprintf(dir, sizeof dir, "%s/moments", root);
+  result mo = run(argv[1], dir, "fixed_stress", "0.5s", "30s", t_all,
+                  "--set discretization.surface_correction=moments --threads 2");
+  snprintf(dir, sizeof dir, "%s/moments-th1", root);
+  result mo1 = run(argv[1], dir, "fixed_stress", "0.5s", "30s", t_all,
+                   "--set discretization.surface_correction=moments --threads 1");
+  printf("surface_correction moments, dt = 0.5 s: error %.4f (none %.4f); 1 vs 2 threads %.2e p0\n",
+         err_exact(&mo, 0), err_exact(&fs05, 0), err_between(&mo, &mo1));
+  CHECK(mo.ok && err_exact(&mo, 0) < err_exact(&fs05, 0), "corrected: error %g, none %g",
+        err_exact(&mo, 0), err_exact(&fs05, 0));
+  CHECK(mo1.ok && err_between(&mo, &mo1) <= 1e-9, "corrected: 1 and 2 threads differ by %g p0",
+        err_between(&mo, &mo1));
 
   if (!check_failures_) {
     snprintf(dir, sizeof dir, "rm -rf '%s'", root);

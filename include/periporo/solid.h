@@ -84,8 +84,11 @@ typedef struct {
   double *dcw; /**< ∂cw_i/∂θ_i = d g_i / m_i (0 without the hook) */
   double *Gb;  /**< Gb_i = Σ_broken β V_j ξ_ij (n × dim), refreshed by pp_solid_prepare_tangent */
   /* the surface correction (surface.h) only (NULL otherwise: `none` costs nothing) */
-  double *wo;  /**< per directed bond i → j: point i's weight W_ij = β c_ij, in place of β */
-  double *wr;  /**< per directed bond i → j: the partner's weight W_ji of the same pair */
+  float *wo;   /**< per directed bond i → j: point i's weight W_ij = β c_ij, in place of β
+                    (float: the force pass streams both weights; in double it took 1.13 times
+                    the uncorrected pass on the bar, in float 1.05 (2 threads); the 6e-8
+                    rounding is far below what the weights correct) */
+  float *wr;   /**< per directed bond i → j: the partner's weight W_ji of the same pair */
 } pp_solid;
 
 /**

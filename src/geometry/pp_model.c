@@ -101,9 +101,9 @@ static int predict(pp_model *m) {
   mem += m->sizes.nnz_mechanics * per_nz + (m->sizes.dofs_mechanics + 1) * 8;
   mem += m->sizes.nnz_flow * per_nz + (m->sizes.dofs_flow + 1) * 8;
   mem += 8 * (int64_t)sizeof(double) * (m->sizes.dofs_mechanics + m->sizes.dofs_flow);
-  /* the surface correction's bond weights: the solid's both ends (16 a bond) and the 8 they
-   * come from; the flow's own (8) */
-  if ((m->scene->disc.surface_correction & PP_SURFACE_SOLID) && m->ndof_mech) mem += 24 * b->nbonds;
+  /* the surface correction's bond weights: the solid's both ends (2 × 4 a bond) and the 8
+   * they come from; the flow's own (8) and the 8 they come from */
+  if ((m->scene->disc.surface_correction & PP_SURFACE_SOLID) && m->ndof_mech) mem += 16 * b->nbonds;
   if ((m->scene->disc.surface_correction & PP_SURFACE_FLOW) && m->ndof_flow) mem += 16 * b->nbonds;
   m->sizes.memory_bytes = mem;
   /* the factors: 8 bytes a value, and the supernodal factor's row indices and padding */

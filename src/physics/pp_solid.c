@@ -111,10 +111,10 @@ int pp_solid_set_weights(pp_solid *s, const double *w) {
   int rc = 0;
   free(s->wo), free(s->wr);
   s->wo = s->wr = NULL;
-  PP_TRY(rc, pp_alloc((size_t)nb + 1, sizeof(double), (void **)&s->wo, "bond weights"));
-  PP_TRY(rc, pp_alloc((size_t)nb + 1, sizeof(double), (void **)&s->wr, "bond weights"));
-  for (int64_t k = 0; k < nb; ++k) s->wo[k] = w[k];
-  for (int64_t k = 0; k < nb; ++k) s->wr[k] = w[b->mirror[k]];
+  PP_TRY(rc, pp_alloc((size_t)nb + 1, sizeof(float), (void **)&s->wo, "bond weights"));
+  PP_TRY(rc, pp_alloc((size_t)nb + 1, sizeof(float), (void **)&s->wr, "bond weights"));
+  for (int64_t k = 0; k < nb; ++k) s->wo[k] = (float)w[k];
+  for (int64_t k = 0; k < nb; ++k) s->wr[k] = (float)w[b->mirror[k]];
   const pp_idx n = s->n;
   const int dim = s->dim;
   const double kap = s->kappa, alp = s->alpha;
@@ -123,7 +123,7 @@ int pp_solid_set_weights(pp_solid *s, const double *w) {
     double m = 0;
     for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
       double x2 = 1.0 / inv_x2(s, k);
-      m += s->wo[k] * p->vol[b->j[k]] * x2;
+      m += (double)s->wo[k] * p->vol[b->j[k]] * x2;
     }
     s->m[i] = m;
     const double inv = m > 0 ? 1.0 / m : 0.0, f = s->kfac ? s->kfac[i] : 1.0;
@@ -208,7 +208,8 @@ static inline __attribute__((always_inline)) void force3_lattice(pp_solid *s, co
   const pp_idx n = s->n;
   const double *X = p->x[0], *Y = p->x[1], *Z = p->x[2], *V = p->vol;
   const uint8_t *cls = b->cls, *st = s->state;
-  const double *WO = s->wo, *WR = s->wr, *IX2 = s->inv_x2;
+  const float *WO = s->wo, *WR = s->wr;
+  const double *IX2 = s->inv_x2;
   double vf[PP_MAX_CLASS], vfx2[PP_MAX_CLASS];
   for (int c = 0; c < PP_MAX_CLASS; ++c) vf[c] = b->cls_vfrac[c], vfx2[c] = b->cls_vfrac[c] * s->inv_x2[c];
   /* ---- pass 1: dilatation */
@@ -222,7 +223,7 @@ static inline __attribute__((always_inline)) void force3_lattice(pp_solid *s, co
       const pp_idx j = b->j[k];
       const double dot = (X[j] - xi) * (u[3 * (size_t)j] - ux) + (Y[j] - yi) * (u[3 * (size_t)j + 1] - uy) +
                          (Z[j] - zi) * (u[3 * (size_t)j + 2] - uz);
-      double w = (wt ? WO[k] : vf[cls[k]]) * V[j];
+      double w = (wt ? (double)WO[k] : vf[cls[k]]) * V[j];
       if (has_state) w *= (double)(1 - (st[k] & PP_BOND_BROKEN));
       acc += w * dot;
     }
@@ -256,11 +257,12 @@ static inline __attribute__((always_inline)) void force3_lattice(pp_solid *s, co
       const double dot = ex * (u[3 * (size_t)j] - ux) + ey * (u[3 * (size_t)j + 1] - uy) +
                          ez * (u[3 * (size_t)j + 2] - uz);
       const int c = cls[k];
-      double coef = wt ? V[j] * ((WO[k] * si + WR[k] * S[j]) + IX2[c] * (WO[k] * bi + WR[k] * B[j]) * dot)
+      const double wo = wt ? (double)WO[k] : 0.0, wr = wt ? (double)WR[k] : 0.0;
+      double coef = wt ? V[j] * ((wo * si + wr * S[j]) + IX2[c] * (wo * bi + wr * B[j]) * dot)
                        : V[j] * (vf[c] * (si + S[j]) + vfx2[c] * (bi + B[j]) * dot);
       if (keep) { /* a broken bond keeps t_ij + t_ji = (cw_i + cw_j) x (see keep_coef) */
         if (st[k] & PP_BOND_BROKEN)
-          coef = wt ? V[j] * (WO[k] * cwi + WR[k] * CW[j]) : V[j] * vf[c] * (cwi + CW[j]);
+          coef = wt ? V[j] * (wo * cwi + wr * CW[j]) : V[j] * vf[c] * (cwi + CW[j]);
       } else if (has_state) {
         coef *= (double)(1 - (st[k] & PP_BOND_BROKEN));
       }

@@ -30,12 +30,12 @@ static inline int intact(const pp_solid *s, int64_t k) {
 
 /* W_ij: point i's weight of its bond k (β without the surface correction). */
 static inline double bw_own(const pp_solid *s, int64_t k) {
-  return s->wo ? s->wo[k] : pp_bond_vfrac(s->b, k);
+  return s->wo ? (double)s->wo[k] : pp_bond_vfrac(s->b, k);
 }
 
 /* W_ji: the partner's weight of the same pair. */
 static inline double bw_rev(const pp_solid *s, int64_t k) {
-  return s->wr ? s->wr[k] : pp_bond_vfrac(s->b, k);
+  return s->wr ? (double)s->wr[k] : pp_bond_vfrac(s->b, k);
 }
 
 #endif
