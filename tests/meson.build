@@ -37,7 +37,7 @@ foreach t : quick_tests
 endforeach
 
 # End to end through the executable.
-foreach t : ['t403-dynamics', 't404-fracture-energy', 't405-fragments', 't410-cascades', 't503-drying-balance', 't504-drying-fv', 't505-drying-restraint', 't506-terzaghi', 't507-mandel', 't508-wing-tips', 't509-bar-top', 't511-wing-direction', 't701-bad-input', 't702-hard-cases', 't901-cli', 't902-run-threads', 't903-restart', 't904-adaptive', 't905-memory']
+foreach t : ['t403-dynamics', 't404-fracture-energy', 't405-fragments', 't410-cascades', 't412-heterogeneity', 't503-drying-balance', 't504-drying-fv', 't505-drying-restraint', 't506-terzaghi', 't507-mandel', 't508-wing-tips', 't509-bar-top', 't511-wing-direction', 't701-bad-input', 't702-hard-cases', 't901-cli', 't902-run-threads', 't903-restart', 't904-adaptive', 't905-memory']
   exe = executable(t, t + '.c', dependencies: periporo_dep)
   test(t, exe, args: [periporo_exe], suite: 'quick', workdir: meson.current_source_dir(),
        timeout: 900) # whole runs; the sanitizer build is several times slower

@@ -30,6 +30,21 @@ extern "C" {
 
 typedef struct pp_breakage pp_breakage;
 
+/**
+ * Heterogeneity (material.fracture.heterogeneity): a threshold factor h_i per point from a
+ * lognormal random field of mean 1 and standard deviation `spread`,
+ *   h = exp(σ g − σ²/2),  σ² = ln(1 + spread²),
+ * g a stationary Gaussian field of unit variance and covariance exp(−r²/(2 ℓ²)), ℓ = corr,
+ * by the spectral method: g(x) = sqrt(2/M) Σ_m cos(κ_m·x + φ_m) over M = 256 modes, κ_m drawn
+ * from N(0, I/ℓ²) and φ_m from U(0, 2π) by a generator seeded with `seed` alone.  g is a
+ * function of the position, so the field is the same at any thread count, in any point order
+ * and after a restart.  A bond i–j breaks at s_cr (h_i + h_j)/2 (solid.h).  The field is
+ * a model choice (MODEL.md "Heterogeneity"): the scene gives its spread, length and seed.
+ * @param[out] h  n factors
+ * @return 0
+ */
+int pp_breakage_field(const pp_points *p, double spread, double corr, int seed, double *h);
+
 /** The scene's critical stretch, or the one of its fracture energy (MODEL.md; dim 2 or 3). */
 double pp_breakage_critical_stretch(const pp_scene *s, int dim);
 

@@ -166,6 +166,11 @@ typedef struct pp_scene {
       pp_stretch_kind stretch; /**< default: total when flow is on, else kinematic */
       double damage_threshold; /**< ζ_fr, default 0.5 */
       bool keep_broken_fluid_force; /**< the paper's literal text; refused for drying scenes */
+      struct {
+        double spread;       /**< standard deviation of the threshold over its mean; 0: none */
+        double correlation;  /**< correlation length of the field, m (default: the horizon) */
+        int seed;            /**< its seed, ≥ 0, default 1 */
+      } heterogeneity;       /**< a lognormal random field of the critical stretch (breakage.h) */
     } fracture;
   } mat;
 

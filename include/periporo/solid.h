@@ -83,6 +83,9 @@ typedef struct {
   double *cw;  /**< d (q_i − p'_0,i) / m_i of the last pp_solid_force call */
   double *dcw; /**< ∂cw_i/∂θ_i = d g_i / m_i (0 without the hook) */
   double *Gb;  /**< Gb_i = Σ_broken β V_j ξ_ij (n × dim), refreshed by pp_solid_prepare_tangent */
+  /** Heterogeneity of the threshold (breakage.h), or NULL: per point h_i, bond i–j breaking at
+   *  s_cr (h_i + h_j)/2 (pp_solid_break, pp_solid_max_stretch's normalised stretch) */
+  double *hcr;
   /* the surface correction (surface.h) only (NULL otherwise: `none` costs nothing) */
   float *wo;   /**< per directed bond i → j: point i's weight W_ij = β c_ij, in place of β
                     (float: the force pass streams both weights; in double it took 1.13 times
@@ -170,14 +173,24 @@ void pp_solid_tangent_row(const pp_solid *s, const pp_csr *pattern, pp_idx i,
  */
 double pp_solid_stretch(const pp_solid *s, const double *u, pp_idx i, int64_t k, int total);
 
+/** The threshold factor of bond k from i: (h_i + h_j)/2 with a heterogeneity field, else 1. */
+static inline double pp_solid_threshold(const pp_solid *s, pp_idx i, int64_t k) {
+  return s->hcr ? 0.5 * (s->hcr[i] + s->hcr[s->b->j[k]]) : 1.0;
+}
+
 /**
- * Break every breakable intact bond whose stretch reaches s_cr (both directions).
+ * Break every breakable intact bond whose stretch reaches s_cr times its threshold factor
+ * (both directions).
  * @return the number of directed bonds broken now (≥ 0)
  */
 int64_t pp_solid_break(pp_solid *s, const double *u, double s_cr, int total);
 
-/** The largest stretch (measure as pp_solid_break) of the intact breakable bonds; −∞ if none. */
+/** The largest stretch over threshold factor (measure as pp_solid_break) of the intact
+ *  breakable bonds: a bond breaks when this reaches s_cr; −∞ if none. */
 double pp_solid_max_stretch(const pp_solid *s, const double *u, int total);
+
+/** Keep a copy of the threshold factors h (n, all > 0; see breakage.h).  @return 0, PP_ERR_NOMEM */
+int pp_solid_set_threshold(pp_solid *s, const double *h);
 
 /** Mark bonds with an end within `dist` (m) of a point of `mask` as unbreakable. */
 void pp_solid_protect(pp_solid *s, const uint8_t *mask, double dist);

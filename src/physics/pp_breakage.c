@@ -14,6 +14,9 @@
 
 #include "periporo/error.h"
 
+#define FIELD_MODES 256 /* cosine modes of the random field: its variance is exact in the mean
+                           over seeds, and within ~1/sqrt(modes) = 6 % for one seed */
+
 struct pp_breakage {
   const pp_bonds *b;
   double s_cr;
@@ -32,6 +35,39 @@ double pp_breakage_critical_stretch(const pp_scene *s, int dim) {
   if (dim == 3) return sqrt(G0 / ((3 * mu + pow(0.75, 4) * (K - 5 * mu / 3)) * delta));
   const double kap = K + mu / 3;
   return sqrt(G0 / ((6 * mu / pi + 16 / (9 * pi * pi) * (kap - 2 * mu)) * delta));
+}
+
+/* splitmix64: the field's random numbers, from its seed alone. */
+static uint64_t splitmix(uint64_t *x) {
+  uint64_t z = (*x += 0x9e3779b97f4a7c15ull);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+static double uniform01(uint64_t *x) { return ((double)(splitmix(x) >> 11) + 0.5) / 9007199254740992.0; }
+
+int pp_breakage_field(const pp_points *p, double spread, double corr, int seed, double *h) {
+  const double pi = 3.14159265358979323846;
+  const int dim = p->dim;
+  double kv[FIELD_MODES][3], ph[FIELD_MODES];
+  uint64_t st = 0x5eed0000ull + (uint64_t)seed;
+  for (int m = 0; m < FIELD_MODES; ++m) { /* κ ~ N(0, I/ℓ²) (Box–Muller), φ ~ U(0, 2π) */
+    for (int d = 0; d < 3; ++d) {
+      const double r = sqrt(-2 * log(uniform01(&st))), a = 2 * pi * uniform01(&st);
+      kv[m][d] = d < dim ? r * cos(a) / corr : 0.0;
+    }
+    ph[m] = 2 * pi * uniform01(&st);
+  }
+  const double sg2 = log(1 + spread * spread), sg = sqrt(sg2), amp = sqrt(2.0 / FIELD_MODES);
+  const pp_idx n = p->n;
+#pragma omp parallel for default(none) shared(p, n, dim, kv, ph, sg, sg2, amp, h) schedule(static)
+  for (pp_idx i = 0; i < n; ++i) {
+    const double x[3] = {p->x[0][i], p->x[1][i], dim == 3 ? p->x[2][i] : 0.0};
+    double g = 0;
+    for (int m = 0; m < FIELD_MODES; ++m) g += cos(kv[m][0] * x[0] + kv[m][1] * x[1] + kv[m][2] * x[2] + ph[m]);
+    h[i] = exp(sg * amp * g - 0.5 * sg2); /* lognormal, mean 1, std `spread` */
+  }
+  return 0;
 }
 
 int pp_breakage_create(const pp_bonds *b, double s_cr, int total, pp_breakage **out) {
@@ -83,7 +119,8 @@ int64_t pp_breakage_break(pp_breakage *bk, pp_solid *solid, const double *u) {
   for (pp_idx i = 0; i < b->n; ++i)
     for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
       if (b->j[k] < i || solid->state[k]) continue;
-      if (pp_solid_stretch(solid, u, i, k, bk->total) < bk->s_cr) continue;
+      if (pp_solid_stretch(solid, u, i, k, bk->total) < bk->s_cr * pp_solid_threshold(solid, i, k))
+        continue;
       if (reserve(bk) != 0) {
         solid->nbroken += nb;
         return -1;

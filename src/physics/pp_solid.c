@@ -45,6 +45,7 @@ void pp_solid_destroy(pp_solid **ps) {
   free(s->G);
   free(s->wo);
   free(s->wr);
+  free(s->hcr);
   free(s->state);
   keep_free(s);
   free(s);
@@ -137,6 +138,14 @@ fail:
   free(s->wo), free(s->wr);
   s->wo = s->wr = NULL;
   return rc;
+}
+
+int pp_solid_set_threshold(pp_solid *s, const double *h) {
+  free(s->hcr);
+  s->hcr = NULL;
+  PP_CALL(pp_alloc((size_t)s->p->cap, sizeof(double), (void **)&s->hcr, "threshold field"));
+  for (pp_idx i = 0; i < s->n; ++i) s->hcr[i] = h[i];
+  return 0;
 }
 
 int pp_solid_scale_moduli(pp_solid *s, const double *f) {
@@ -444,7 +453,7 @@ int64_t pp_solid_break(pp_solid *s, const double *u, double s_cr, int total) {
   for (pp_idx i = 0; i < n; ++i)
     for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
       if (b->j[k] < i || s->state[k]) continue; /* each pair once, from its lower end */
-      if (pp_solid_stretch(s, u, i, k, total) >= s_cr) {
+      if (pp_solid_stretch(s, u, i, k, total) >= s_cr * pp_solid_threshold(s, i, k)) {
         s->state[k] |= PP_BOND_BROKEN;
         s->state[b->mirror[k]] |= PP_BOND_BROKEN;
         broken += 2;
@@ -463,7 +472,7 @@ double pp_solid_max_stretch(const pp_solid *s, const double *u, int total) {
   for (pp_idx i = 0; i < n; ++i)
     for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
       if (b->j[k] < i || s->state[k]) continue;
-      const double st = pp_solid_stretch(s, u, i, k, total);
+      const double st = pp_solid_stretch(s, u, i, k, total) / pp_solid_threshold(s, i, k);
       if (st > m) m = st;
     }
   return m;

@@ -200,6 +200,19 @@ static int surface_weights(run *r) {
   return rc;
 }
 
+/* material.fracture.heterogeneity: the threshold's random field (breakage.h). */
+static int threshold_field(run *r) {
+  const pp_scene *s = r->s;
+  double *h = NULL;
+  PP_CALL(pp_alloc((size_t)r->n + 1, sizeof(double), (void **)&h, "threshold field"));
+  int rc = pp_breakage_field(r->p, s->mat.fracture.heterogeneity.spread,
+                             s->mat.fracture.heterogeneity.correlation,
+                             s->mat.fracture.heterogeneity.seed, h);
+  if (rc == 0) rc = pp_solid_set_threshold(r->solid, h);
+  free(h);
+  return rc;
+}
+
 int run_setup(run *r) {
   const pp_scene *s = r->s;
   const size_t nd = r->nd, n = (size_t)r->n;
@@ -286,6 +299,7 @@ int run_setup(run *r) {
   r->s_cr = s->physics.fracture ? pp_breakage_critical_stretch(s, r->dim) : INFINITY;
   r->total = s->mat.fracture.stretch == PP_STRETCH_TOTAL;
   if (r->solid->state) PP_CALL(pp_breakage_create(r->b, r->s_cr, r->total, &r->bk));
+  if (r->solid->state && s->mat.fracture.heterogeneity.spread > 0) PP_CALL(threshold_field(r));
   /* the tangent and its solver */
   PP_CALL(pp_solid_pattern(r->solid, &r->pattern));
   if (r->dyn) {

@@ -179,8 +179,16 @@ static void put_material(sbuf *b, const pp_scene *s) {
   /* resolved defaults: stretch kind follows physics.flow unless given */
   put(b, "\"stretch\":\"%s\",", stretch[s->mat.fracture.stretch == PP_STRETCH_TOTAL]);
   put_num(b, "damage_threshold", s->mat.fracture.damage_threshold);
-  put(b, ",\"broken_bond_fluid_force\":\"%s\"}}",
+  put(b, ",\"broken_bond_fluid_force\":\"%s\"",
       s->mat.fracture.keep_broken_fluid_force ? "keep" : "drop");
+  if (s->mat.fracture.heterogeneity.spread > 0) { /* only when given: older fingerprints hold */
+    put(b, ",\"heterogeneity\":{");
+    put_num(b, "spread", s->mat.fracture.heterogeneity.spread);
+    put(b, ",");
+    put_num(b, "correlation_length", s->mat.fracture.heterogeneity.correlation);
+    put(b, ",\"seed\":%d}", s->mat.fracture.heterogeneity.seed);
+  }
+  put(b, "}}");
 }
 
 /** One boundary region: its selection as written (box or of), face (null = whole selection),

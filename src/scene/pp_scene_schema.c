@@ -163,6 +163,16 @@ static const pp_key_def keys[] = {
     {.path = "material.fracture.broken_bond_fluid_force", .kind = PP_K_ENUM,
      .choices = "drop,keep", .def = "drop",
      .meaning = "keep: the paper's literal text (refused with evaporation, MODEL.md)"},
+    {.path = "material.fracture.heterogeneity", .kind = PP_K_MAP, .def = "none",
+     .example = "{spread: 0.1, correlation_length: 4 mm, seed: 1}",
+     .meaning = "a seeded lognormal random field of the critical stretch"},
+    {.path = "material.fracture.heterogeneity.spread", .kind = PP_K_NUM, D_NONE, .lo_kind = '(',
+     .lo = 0, .hi_kind = ']', .hi = 1, .def = "required",
+     .meaning = "standard deviation of the threshold over its mean"},
+    {.path = "material.fracture.heterogeneity.correlation_length", .kind = PP_K_NUM, D_LEN, GT0,
+     .def = "the horizon", .meaning = "correlation length of the field (Gaussian covariance)"},
+    {.path = "material.fracture.heterogeneity.seed", .kind = PP_K_INT, .lo_kind = '[', .lo = 0,
+     .hi_kind = ']', .hi = 2147483647, DEF(1), .def = "1", .meaning = "seed of the field"},
 
     /* ---- initial state */
     {.path = "initial", .kind = PP_K_MAP, .def = "-", .meaning = "initial state"},

@@ -316,6 +316,16 @@ static int read_fracture(pp_scene_ctx *c, const pp_sect *mat) {
   PP_CALL(pp_scene_read_enum(&fr, "broken_bond_fluid_force", false, &keep));
   s->mat.fracture.keep_broken_fluid_force = keep == 1;
   if (keep == 1) c->keep_node = pp_scene_sect_node(&fr, "broken_bond_fluid_force");
+  pp_sect he;
+  pp_scene_sect_sub(&fr, "heterogeneity", &he);
+  s->mat.fracture.heterogeneity.seed = 1;
+  if (he.map) {
+    PP_CALL(pp_scene_read_num(&he, "spread", true, &s->mat.fracture.heterogeneity.spread));
+    s->mat.fracture.heterogeneity.correlation = s->disc.horizon_ratio * s->disc.spacing;
+    PP_CALL(pp_scene_read_num(&he, "correlation_length", false,
+                              &s->mat.fracture.heterogeneity.correlation));
+    PP_CALL(pp_scene_read_int(&he, "seed", false, &s->mat.fracture.heterogeneity.seed));
+  }
   return 0;
 }
 
