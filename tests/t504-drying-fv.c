@@ -386,6 +386,15 @@ static errs compare(const ppres *pr, const fvres *ref, const char *label, int ve
   return e;
 }
 
+/* 3 and 5: a run against the reference it should match. */
+static void check_close(const errs *e, const char *what) {
+  CHECK(e->interior <= TOL_INT, "%s: interior suction error %g", what, e->interior);
+  CHECK(e->span <= TOL_SPAN, "%s: interior span error %g", what, e->span);
+  CHECK(e->top_frac <= TOP_FRAC, "%s: face suction error %g of the drop over a horizon", what,
+        e->top_frac);
+  CHECK(e->lost <= TOL_LOST, "%s: water lost from S_r: error %g", what, e->lost);
+}
+
 int main(int argc, char **argv) {
   if (argc < 2) return 1;
   exe = argv[1];
@@ -427,11 +436,7 @@ int main(int argc, char **argv) {
   for (int j = 0; j < NPROBE; ++j)
     CHECK(fabs(base.y[j] - (j + 0.5) * SPACING) < 1e-9, "probe %d at y = %g", j, base.y[j]);
   const errs eb = compare(&base, &fine, "beta", 1);
-  CHECK(eb.interior <= TOL_INT, "interior suction error %g vs beta k_w", eb.interior);
-  CHECK(eb.span <= TOL_SPAN, "interior span error %g vs beta k_w", eb.span);
-  CHECK(eb.top_frac <= TOP_FRAC, "face suction error %g of the drop over a horizon",
-        eb.top_frac);
-  CHECK(eb.lost <= TOL_LOST, "water lost from S_r: error %g", eb.lost);
+  check_close(&eb, "the run against beta k_w");
   const errs ek = compare(&base, &kw, "k_w", 0);
   CHECK(ek.interior <= TOL_INT_KW, "interior suction error %g vs k_w", ek.interior);
   CHECK(ek.top <= TOL_TOP_KW, "face suction error %g vs k_w", ek.top);
@@ -451,11 +456,7 @@ int main(int argc, char **argv) {
   CHECK_EQ(run("corrected", "--set discretization.surface_correction=moments"), 0);
   CHECK_EQ(read_run("corrected", &corr), NOUT * NPROBE);
   const errs ec = compare(&corr, &kw, "k_w, corrected", 0);
-  CHECK(ec.interior <= TOL_INT, "corrected: interior suction error %g vs k_w", ec.interior);
-  CHECK(ec.span <= TOL_SPAN, "corrected: interior span error %g vs k_w", ec.span);
-  CHECK(ec.top_frac <= TOP_FRAC, "corrected: face suction error %g of the drop over a horizon",
-        ec.top_frac);
-  CHECK(ec.lost <= TOL_LOST, "corrected: water lost from S_r: error %g", ec.lost);
+  check_close(&ec, "the corrected run against k_w");
   for (int o = 0; o < NOUT; ++o) {
     const double out = RHOW * QEVAP * WIDTH * tout[o];
     CHECK(fabs(w0 - corr.water[o] - out) <= 1e-9 * out, "corrected, t %g: water lost %.12g vs %.12g",
