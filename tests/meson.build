@@ -30,6 +30,9 @@ quick_tests = [
 # The layers of src/README.md, held against the code (includes, order, sizes).
 test('t001-source-layout', find_program('python3'),
      args: [files('t001-source-layout.py')], suite: 'quick', timeout: 60)
+# README's two commands and every link of the READMEs.
+test('t002-readme-links', find_program('python3'),
+     args: [files('t002-readme-links.py')], suite: 'quick', timeout: 60)
 
 foreach t : quick_tests
   exe = executable(t, t + '.c', dependencies: periporo_dep)

@@ -219,9 +219,9 @@ static double point_weights(const double *nu, const double *Q, int64_t nb, int n
   return mis;
 }
 
-/* c per bond (1 exactly where the family already has the bulk moments; 0 for bonds that do
- * not count) into w, and per point m (Σ ν (x/δ)^(order−2)... the trace measure of the family:
- * Σ ν (x/δ)² for order 4, Σ ν (x/δ) for order 2) before the correction into m0, after it into m1. */
+/* The weights c per bond into w: 1 exactly where the family already has the bulk moments, 0
+ * for bonds that do not count.  mb_out (may be NULL): the bulk families' mean trace measure,
+ * Σ ν (x/δ)² for order 4 (m / δ^(d+2)), Σ ν (x/δ) for order 2 (m_f / δ^(d+1)). */
 static int family_weights(const family *F, double *w, double *mb_out, pp_surface_stats *st) {
   const pp_points *p = F->p;
   const pp_bonds *b = F->b;
