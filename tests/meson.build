@@ -1,7 +1,8 @@
 # One program per test (tNNN-<module>-<topic>.c), numbered by module:
-# 1xx input (units, scene), 2xx geometry (points, cells, bonds), 3xx numerics (csr),
-# 9xx the command line end to end; 0xx the source tree itself.  Suite `quick` runs in seconds;
-# `long` in minutes.
+# 0xx the source tree and its documents, 1xx input (units, scene), 2xx geometry (points, cells,
+# bonds), 3xx numerics (csr, cholesky, newton), 4xx the solid, 5xx flow and coupling, 6xx
+# pictures, 7xx bad input and hard cases, 9xx the command line end to end.  Every test is in the
+# suite `quick`; tests/README.md says what each verifies, against what, and why its tolerance.
 quick_tests = [
   't101-units',
   't102-scene-errors',
