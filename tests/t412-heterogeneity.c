@@ -19,6 +19,10 @@
  * the field no bond breaks (every bond stays just below its limit together), with spread 0.3
  * and ℓ = 3 mm between 10 % and 90 % of them do (measured 43 %); 1 and 2 threads break the
  * same bonds; another seed breaks a different number.
+ * Through a restart: the dry wing at 3 mm, 10 s steps to 3,000 s, with the field and the
+ * surface correction (both rebuilt from the scene at start, neither kept in the checkpoint):
+ * stopped after 150 steps (--max-steps) and continued with --restart, its history (but the
+ * clock) and its last field file equal an uninterrupted run's byte for byte, with bonds broken.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -175,6 +179,63 @@ static long drying(const char *exe, const char *dir, const char *extra) {
   return v;
 }
 
+/* history.csv without its wall_s column (the 10th) */
+static char *history(const char *dir) {
+  char path[1200];
+  snprintf(path, sizeof path, "%s/history.csv", dir);
+  char *b = slurp(path, NULL);
+  if (!b) return NULL;
+  char *out = malloc(strlen(b) + 1), *o = out;
+  int col = 0;
+  for (const char *q = b; *q; ++q) {
+    if (*q == '\n') col = -1;
+    else if (*q == ',') ++col;
+    if (col != 9) *o++ = *q;
+    if (col == -1) col = 0;
+  }
+  *o = '\0';
+  free(b);
+  return out;
+}
+
+static void restart(const char *exe, const char *root) {
+  const char *sets = "--set discretization.spacing=3mm --set time.step=10s --set physics.flow=false "
+                     "--set output.pictures=false --set 'output.times=[3000s]' "
+                     "--set discretization.surface_correction=moments "
+                     "--set material.fracture.heterogeneity.spread=0.1";
+  char cmd[4096], a[1200], b[1200];
+  snprintf(a, sizeof a, "%s/whole", root);
+  snprintf(b, sizeof b, "%s/pieces", root);
+  int ok = 1;
+  snprintf(cmd, sizeof cmd, "%s run ../inputs/oblique_crack_2d.yaml --quiet -o %s %s > %s.log 2>&1",
+           exe, a, sets, a);
+  ok &= system(cmd) == 0;
+  snprintf(cmd, sizeof cmd, "%s run ../inputs/oblique_crack_2d.yaml --quiet -o %s %s --max-steps 150 "
+           "> %s.log 2>&1", exe, b, sets, b);
+  ok &= system(cmd) == 0;
+  snprintf(cmd, sizeof cmd, "%s run ../inputs/oblique_crack_2d.yaml --quiet --restart %s %s >> %s.log 2>&1",
+           exe, b, sets, b);
+  ok &= system(cmd) == 0;
+  CHECK(ok, "a run of the restart check failed (see %s.log, %s.log)", a, b);
+  char *ha = history(a), *hb = history(b);
+  CHECK(ha && hb && strcmp(ha, hb) == 0, "the restarted history differs from the whole run's");
+  free(ha), free(hb);
+  char fa[1300], fb[1300];
+  snprintf(fa, sizeof fa, "%s/fields_00001.vtu", a);
+  snprintf(fb, sizeof fb, "%s/fields_00001.vtu", b);
+  size_t na = 0, nb = 0;
+  char *va = slurp(fa, &na), *vb = slurp(fb, &nb);
+  CHECK(va && vb && na == nb && memcmp(va, vb, na) == 0, "the restarted field file differs");
+  free(va), free(vb);
+  snprintf(fa, sizeof fa, "%s/summary.json", a);
+  char *js = slurp(fa, NULL);
+  const char *at = js ? strstr(js, "\"bonds_broken\":") : NULL;
+  const long broken = at ? atol(at + strlen("\"bonds_broken\":")) : 0;
+  printf("restart with the field and the correction: %ld directed bonds broken, the same bits\n", broken);
+  CHECK(broken > 0, "no bond broke: the restart check sees no breakage");
+  free(js);
+}
+
 int main(int argc, char **argv) {
   if (argc < 2) return 1;
   field_statistics();
@@ -202,6 +263,7 @@ int main(int argc, char **argv) {
   CHECK(f1 > all / 10 && f1 < all * 9 / 10, "with the field %ld of %ld broke", f1, all);
   CHECK_EQ(f1, f2);
   CHECK(s2 > 0 && s2 != f1, "seed 2 broke %ld, seed 1 %ld", s2, f1);
+  restart(argv[1], root);
   if (!check_failures_) {
     snprintf(dir, sizeof dir, "rm -rf '%s'", root);
     if (system(dir) != 0) fprintf(stderr, "could not remove %s\n", root);
