@@ -337,6 +337,7 @@ int pp_surface_flow_weights(const pp_points *p, const pp_bonds *b, double *w,
   F.flag = PP_PT_POROUS;
   double mb = 0;
   PP_CALL(family_weights(&F, w, &mb, st));
+  if (!(mb > 0)) return 0; /* no porous family: no flow, nothing to scale */
   /* f = c m_f,i / m_f,bulk, so that d f_ij / m_f,i = d c_ij / m_f,bulk; 1 where c is 1 and the
    * family is full (the interior keeps its conductances bitwise) */
   const pp_idx n = p->n;
