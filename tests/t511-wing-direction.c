@@ -4,7 +4,7 @@
  *
  * inputs/oblique_crack_2d.yaml at Δ = 1.5 mm with the jitter at a tenth of the spacing
  * (0.15 mm), dry (the direction is the solid's: at 1 mm the wet and the dry runs turn
- * alike) and with the adaptive steps of README's speed-against-error table, to 3000 s.
+ * alike) and with the adaptive steps of profiling/README.md's speed-against-error table, to 3000 s.
  * Two vertical probe lines, x = 30 mm (left of the pre-crack, whose tips are at 55.6 and
  * 85.6 mm on y = 70.6 mm) and x = 110 mm (right of it), 95 points each.  The crack crosses a
  * line where its damage peaks.  Asserted at 3000 s:
