@@ -142,11 +142,11 @@ int main(int argc, char **argv) {
   CHECK_EQ(json_int("bonds"), b1);
   CHECK_EQ(json_int("nnz_mechanics"), n1);
 
-  /* the README's scene reference lists every key the program knows */
+  /* the scene reference (inputs/README.md) lists every key the program knows */
   CHECK_EQ(run("keys%s", ""), 0);
   {
     static char readme[1 << 17];
-    FILE *f = fopen("../README.md", "r");
+    FILE *f = fopen("../inputs/README.md", "r");
     size_t n = f ? fread(readme, 1, sizeof readme - 1, f) : 0;
     readme[n] = '\0';
     if (f) fclose(f);
@@ -159,7 +159,7 @@ int main(int argc, char **argv) {
       snprintf(key, sizeof key, "| `%.*s` |", (int)(end - line - 3), line + 3);
       ++keys;
       if (!strstr(readme, key)) {
-        fprintf(stderr, "README lacks %s\n", key);
+        fprintf(stderr, "inputs/README.md lacks %s\n", key);
         ++missing;
       }
     }
