@@ -29,6 +29,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "report_data.h"
 #include "solid_problem.h"
 #include "periporo/bonds.h"
 #include "periporo/cells.h"
@@ -139,11 +140,14 @@ done:
   return res;
 }
 
+static FILE *report; /* tests/report's data (report_data.h), or NULL */
+
 static void convergence(int dim, const int *nws, double tol_finest, int corr, double *err) {
   result r[3];
   for (int k = 0; k < 3; ++k) {
     r[k] = bar(dim, nws[k], corr);
     err[k] = fabs(r[k].E_meas - r[k].E_eff) / r[k].E_eff;
+    if (report) fprintf(report, "%dD %s,%d,%.6g\n", dim, corr ? "moments" : "none", nws[k], 100 * err[k]);
     printf("%dD bar%s, W = %2d spacings: E = %.5g Pa (effective %.5g, error %.2f %%), nu = %.4f "
            "(effective %.4f)\n",
            dim, corr ? " (corrected)" : "", nws[k], r[k].E_meas, r[k].E_eff, 100 * err[k], r[k].nu_meas, r[k].nu_eff);
@@ -167,6 +171,7 @@ static void convergence(int dim, const int *nws, double tol_finest, int corr, do
 int main(void) {
   const int n2[3] = {10, 20, 40}, n3[3] = {8, 11, 14};
   double e2[3], e3[3], c2[3], c3[3];
+  report = report_open("elastic_bar");
   convergence(2, n2, 0.12, 0, e2);
   convergence(3, n3, 0.20, 0, e3);
   /* the surface correction (surface.h): bounds 1 % in 2D at W = 10 Δ and 3 % in 3D at
@@ -176,5 +181,11 @@ int main(void) {
   convergence(3, n3, 0.03, 1, c3);
   CHECK(c2[0] < 0.2 * e2[0] && c3[0] < 0.2 * e3[0], "the correction gains less than 5x: 2D %g vs %g, "
         "3D %g vs %g", c2[0], e2[0], c3[0], e3[0]);
+  if (report) { /* the asserted bounds */
+    fprintf(report, "3D bound none (finest),%d,20\n3D bound none (finest),%d,20\n", n3[0], n3[2]);
+    fprintf(report, "3D bound moments,%d,3\n3D bound moments,%d,3\n", n3[0], n3[2]);
+    fprintf(report, "2D bound moments,%d,1\n2D bound moments,%d,1\n", n2[0], n2[2]);
+    fclose(report);
+  }
   return check_status("t402-solid-elastic");
 }

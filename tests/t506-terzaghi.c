@@ -36,6 +36,7 @@
 
 #include "check.h"
 #include "test_files.h"
+#include "report_data.h"
 
 #define NPROBE 40
 #define NT 3
@@ -150,6 +151,34 @@ int main(int argc, char **argv) {
   for (int k = 0; k < NT; ++k)
     CHECK(err_exact(&mo, k) < err_exact(&fs[1], k), "corrected: error %g at t = %g s, none %g",
           err_exact(&mo, k), T_OUT[k], err_exact(&fs[1], k));
+  FILE *rep = report_open("terzaghi");
+  static const char *const TN[NT] = {"T = 0.1", "T = 0.5", "T = 1"};
+  for (int k = 0; rep && k < NT; ++k) {
+    if (fs[1].n[k] != NPROBE || mo.n[k] != NPROBE) continue;
+    for (int i = 0; i < NPROBE; ++i)
+      fprintf(rep, "%s series,%.6g,%.6g\n", TN[k], 1e3 * fs[1].y[k][i], exact(fs[1].y[k][i], T_OUT[k]) / P0);
+    for (int i = 0; i < NPROBE; ++i)
+      fprintf(rep, "%s none,%.6g,%.6g\n", TN[k], 1e3 * fs[1].y[k][i], fs[1].p[k][i] / P0);
+    for (int i = 0; i < NPROBE; ++i)
+      fprintf(rep, "%s moments,%.6g,%.6g\n", TN[k], 1e3 * mo.y[k][i], mo.p[k][i] / P0);
+  }
+  if (rep) fclose(rep);
+  /* the asserted quantity: (p − p_exact)/p0 along the column, with the bounds */
+  rep = report_open("terzaghi_error");
+  for (int k = 0; rep && k < NT; ++k) {
+    if (fs[1].n[k] != NPROBE || mo.n[k] != NPROBE) continue;
+    for (int i = 0; i < NPROBE; ++i)
+      fprintf(rep, "%s none,%.6g,%.6g\n", TN[k], 1e3 * fs[1].y[k][i],
+              (fs[1].p[k][i] - exact(fs[1].y[k][i], T_OUT[k])) / P0);
+    for (int i = 0; i < NPROBE; ++i)
+      fprintf(rep, "%s moments,%.6g,%.6g\n", TN[k], 1e3 * mo.y[k][i],
+              (mo.p[k][i] - exact(mo.y[k][i], T_OUT[k])) / P0);
+  }
+  if (rep) {
+    fprintf(rep, "bound T = 0.1,0,-0.10\nbound T = 0.1,100,-0.10\n");
+    fprintf(rep, "bound T >= 0.5,0,-0.06\nbound T >= 0.5,100,-0.06\n");
+    fclose(rep);
+  }
   if (!check_failures_) {
     snprintf(dir, sizeof dir, "rm -rf '%s'", root);
     if (system(dir) != 0) fprintf(stderr, "could not remove %s\n", root);
