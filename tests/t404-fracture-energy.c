@@ -31,6 +31,7 @@
 #include <sys/wait.h>
 
 #include "check.h"
+#include "report_data.h"
 
 static const char *scene =
     "name: dcb\n"
@@ -136,6 +137,13 @@ int main(int argc, char **argv) {
    * the pre-crack's faces are corrected, the faces that breakage opens are not, and the
    * dissipation per unit crack stays the uncorrected one (measured 1.215 / 1.067 against
    * 1.219 / 1.079) */
+  FILE *rep = report_open("dcb"); /* G/G0 against the horizon ratio, and the asserted bands */
+  if (rep) {
+    fprintf(rep, "none,3.05,%.6g\nnone,4.015,%.6g\nmoments,3.05,%.6g\nmoments,4.015,%.6g\n", g3, g4, c3, c4);
+    fprintf(rep, "band low,3.05,1.0\nband low,4.015,0.85\nband high,3.05,1.3\nband high,4.015,1.15\n");
+    fprintf(rep, "G0,3,1\nG0,4.1,1\n");
+    fclose(rep);
+  }
   CHECK(fabs(c3 - g3) <= 0.05 * g3 && fabs(c4 - g4) <= 0.05 * g4,
         "the correction moves G: %g vs %g (m = 3.05), %g vs %g (m = 4)", c3, g3, c4, g4);
   CHECK(g3 >= 1.0 && g3 <= 1.3, "G / G0 = %g at m = 3.05", g3);

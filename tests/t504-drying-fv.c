@@ -76,6 +76,7 @@
 #include <sys/wait.h>
 
 #include "check.h"
+#include "report_data.h"
 
 /* ---- the scene (inputs/drying_column_1d.yaml), SI */
 #define PHI 0.25       /* porosity */
@@ -457,6 +458,17 @@ int main(int argc, char **argv) {
   CHECK_EQ(read_run("corrected", &corr), NOUT * NPROBE);
   const errs ec = compare(&corr, &kw, "k_w, corrected", 0);
   check_close(&ec, "the corrected run against k_w");
+  FILE *rep = report_open("drying"); /* suction (kPa) against height at the last output */
+  const int last = NOUT - 1;
+  for (int j = 0; rep && j < NPROBE; ++j)
+    fprintf(rep, "reference at beta k_w,%.6g,%.6g\n", 1e3 * base.y[j], 1e-3 * fine.s[last][j]);
+  for (int j = 0; rep && j < NPROBE; ++j)
+    fprintf(rep, "periporo (none),%.6g,%.6g\n", 1e3 * base.y[j], 1e-3 * base.s[last][j]);
+  for (int j = 0; rep && j < NPROBE; ++j)
+    fprintf(rep, "reference at k_w,%.6g,%.6g\n", 1e3 * base.y[j], 1e-3 * kw.s[last][j]);
+  for (int j = 0; rep && j < NPROBE; ++j)
+    fprintf(rep, "periporo (moments),%.6g,%.6g\n", 1e3 * corr.y[j], 1e-3 * corr.s[last][j]);
+  if (rep) fclose(rep);
   for (int o = 0; o < NOUT; ++o) {
     const double out = RHOW * QEVAP * WIDTH * tout[o];
     CHECK(fabs(w0 - corr.water[o] - out) <= 1e-9 * out, "corrected, t %g: water lost %.12g vs %.12g",

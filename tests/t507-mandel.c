@@ -78,6 +78,7 @@
 
 #include "check.h"
 #include "test_files.h"
+#include "report_data.h"
 
 static const double K = 2.2e6, MU = 1.67e6, KW = 1e-7, RHOW = 1000, G = 9.81, A = 0.05,
                     SIG0 = 1e4;
@@ -423,6 +424,16 @@ int main(int argc, char **argv) {
         err_exact(&mo, 0), err_exact(&fs05, 0));
   CHECK(mo1.ok && err_between(&mo, &mo1) <= 1e-9, "corrected: 1 and 2 threads differ by %g p0",
         err_between(&mo, &mo1));
+  FILE *rep = report_open("mandel"); /* centre pressure / p0 against time, and the 0.10 bound */
+  for (int k = 1; rep && k <= 300; k += 2) /* the plotter takes 256 points a curve */
+    fprintf(rep, "series,%.6g,%.6g\n", 0.1 * k, exact(fs05.xc, 0.1 * k) / p0_);
+  for (int k = 1; rep && k <= 300; k += 5)
+    fprintf(rep, "series - 0.10 (bound),%.6g,%.6g\n", 0.1 * k, exact(fs05.xc, 0.1 * k) / p0_ - 0.10);
+  for (int k = 1; rep && k <= 300; k += 5)
+    fprintf(rep, "series + 0.10 (bound),%.6g,%.6g\n", 0.1 * k, exact(fs05.xc, 0.1 * k) / p0_ + 0.10);
+  for (int k = 0; rep && k < fs05.nt; ++k) fprintf(rep, "none (0.5 s steps),%.6g,%.6g\n", fs05.t[k], fs05.pc[k] / p0_);
+  for (int k = 0; rep && k < mo.nt; ++k) fprintf(rep, "moments (0.5 s steps),%.6g,%.6g\n", mo.t[k], mo.pc[k] / p0_);
+  if (rep) fclose(rep);
 
   if (!check_failures_) {
     snprintf(dir, sizeof dir, "rm -rf '%s'", root);
