@@ -48,6 +48,7 @@
 #include <unistd.h>
 
 #include "check.h"
+#include "report_data.h"
 #include "test_files.h"
 
 #define MAXR 4096
@@ -177,6 +178,13 @@ int main(int argc, char **argv) {
         bonds, resolves);
   CHECK(dtrel <= 1e-2, "step %d: dt differs by %g", worst_dt, dtrel);
   CHECK(rdiff <= 1e-4 * rmax, "reaction differs by %g of %g", rdiff, rmax);
+  FILE *rep = report_open("wing_reaction"); /* the reaction (kN/m) against time, both runs */
+  const int every = a.n / 250 + 1; /* the plotter takes 256 points a curve */
+  for (int k = 0; rep && k < a.n; k += every)
+    fprintf(rep, "cascade_tolerance 1e-4,%.6g,%.6g\n", a.t[k], -1e-3 * a.reaction[k]);
+  for (int k = 0; rep && k < b.n; k += every)
+    fprintf(rep, "cascade_tolerance 1e-8,%.6g,%.6g\n", b.t[k], -1e-3 * b.reaction[k]);
+  if (rep) fclose(rep);
   CHECK(ia < ib, "Newton iterations %g (cascade tolerance 1e-4) against %g (1e-8)", ia, ib);
   printf("%d steps, %g bonds in %g re-solves in both; Newton iterations %g against %g; dt "
          "within %.2g, reaction within %.2g of its peak\n",
