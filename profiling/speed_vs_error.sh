@@ -4,8 +4,10 @@
 #
 #   profiling/speed_vs_error.sh [BUILD_DIR] [OUT_DIR]     (defaults: build, results/speed_vs_error)
 #
-# Writes OUT_DIR/speed_vs_error.csv (case,setting,wall_s,error) and speed_vs_error.png
-# (log-log, one curve per case) and prints the table.  Cases:
+# Writes OUT_DIR/speed_vs_error.csv (case,setting,wall_s,error), speed_vs_error.png
+# (log-log, one curve per case) and one panel per case, speed_vs_error_<case>.png (drying,
+# wing, tolerance, terzaghi, bar: its configurations, with the reference in the title), and
+# prints the table.  Cases:
 #  - drying: the 1D drying column (flow only), time.step 120 s … 2 s, against the same scene
 #    at 0.5 s; error = largest |suction − reference| over the probe line at 1 h, relative to
 #    the reference's largest suction.
@@ -213,5 +215,20 @@ fi
 
 mv "$CSV.tmp" "$CSV"
 "$PLOT" "$CSV" "$OUT/speed_vs_error.png"
+# one panel per case: each configuration's curve, log10 wall against log10 error, with the
+# reference it is measured against in the title
+panel() { # name, row prefix, title
+  awk -F, -v pre="$2" 'NR == 1 { print "series,x,y"; next }
+    index($1, pre) == 1 && $3 > 0 && $4 > 0 { printf "%s,%.6g,%.6g\n", $1, log($3) / log(10), log($4) / log(10) }' \
+    "$CSV" > "$TMP/panel_$1.csv"
+  if [ "$(wc -l < "$TMP/panel_$1.csv")" -gt 1 ]; then
+    "$PLOT" --curves "$TMP/panel_$1.csv" "$OUT/speed_vs_error_$1.png" "$3" "log10 wall time (s)" "log10 relative error"
+  fi
+}
+panel drying drying "drying column: suction at 1 h against 0.5 s steps"
+panel wing wing3mm "dry wing crack, 3 mm: reaction curve (L1 in time) against 0.5 s steps"
+panel tolerance tolerance "dry wing crack, 3 mm, 10 s steps: against the Newton tolerance 1e-12"
+panel terzaghi terzaghi "Terzaghi: pore pressure at T = 0.5 against the analytic series"
+panel bar bar4mm "bar at 4 mm to 1 h: water, damage lines and cracks against 1 s steps"
 column -t -s, "$CSV" 2>/dev/null || cat "$CSV"
-echo "table: $CSV  picture: $OUT/speed_vs_error.png"
+echo "table: $CSV  pictures: $OUT/speed_vs_error.png and one speed_vs_error_<case>.png per case"
