@@ -53,6 +53,31 @@ void pp_solid_destroy(pp_solid **ps) {
 }
 
 
+/* m_i = Σ W_ij V_j x² over the formed bonds of the reference family (W = β, or the surface
+ * correction's weights), and the coefficients that follow from it: a_i, b_i (with the point's
+ * modulus factor), ∂s_i/∂θ_i and c_i of the current q. */
+static void family_coefficients(pp_solid *s) {
+  const pp_bonds *b = s->b;
+  const pp_points *p = s->p;
+  const pp_idx n = s->n;
+  const int dim = s->dim;
+  const double kap = s->kappa, alp = s->alpha;
+#pragma omp parallel for default(none) shared(s, b, p, n, dim, kap, alp) schedule(static)
+  for (pp_idx i = 0; i < n; ++i) {
+    double m = 0;
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
+      double x2 = 1.0 / inv_x2(s, k);
+      m += bw_own(s, k) * p->vol[b->j[k]] * x2;
+    }
+    s->m[i] = m;
+    const double inv = m > 0 ? 1.0 / m : 0.0, f = s->kfac ? s->kfac[i] : 1.0;
+    s->a[i] = f * (dim * kap - alp / dim) * inv;
+    s->bcoef[i] = f * alp * inv;
+    s->dsdt[i] = s->a[i];
+    s->c[i] = dim * s->q[i] * inv;
+  }
+}
+
 int pp_solid_create(const pp_points *p, const pp_bonds *b, double K, double mu, int fracture,
                     pp_solid **out) {
   int rc = 0;
@@ -81,23 +106,7 @@ int pp_solid_create(const pp_points *p, const pp_bonds *b, double K, double mu, 
   for (int k = 0; k < PP_MAX_CLASS; ++k)
     s->inv_x2[k] = k > 0 ? 1.0 / (b->cls_len[k] * b->cls_len[k]) : 0.0;
 
-  /* m_i = Σ β V_j x², over the formed bonds of the reference family */
-  const pp_idx n = p->n;
-  const int dim = p->dim;
-  const double kap = s->kappa, alp = s->alpha;
-#pragma omp parallel for default(none) shared(s, b, p, n, dim, kap, alp) schedule(static)
-  for (pp_idx i = 0; i < n; ++i) {
-    double m = 0;
-    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
-      double x2 = 1.0 / inv_x2(s, k);
-      m += pp_bond_vfrac(b, k) * p->vol[b->j[k]] * x2;
-    }
-    s->m[i] = m;
-    double inv = m > 0 ? 1.0 / m : 0.0;
-    s->a[i] = (dim * kap - alp / dim) * inv;
-    s->bcoef[i] = alp * inv;
-    s->dsdt[i] = s->a[i];
-  }
+  family_coefficients(s);
   *out = s;
   return 0;
 fail:
@@ -107,7 +116,6 @@ fail:
 
 int pp_solid_set_weights(pp_solid *s, const double *w) {
   const pp_bonds *b = s->b;
-  const pp_points *p = s->p;
   const int64_t nb = b->nbonds;
   int rc = 0;
   free(s->wo), free(s->wr);
@@ -116,23 +124,7 @@ int pp_solid_set_weights(pp_solid *s, const double *w) {
   PP_TRY(rc, pp_alloc((size_t)nb + 1, sizeof(float), (void **)&s->wr, "bond weights"));
   for (int64_t k = 0; k < nb; ++k) s->wo[k] = (float)w[k];
   for (int64_t k = 0; k < nb; ++k) s->wr[k] = (float)w[b->mirror[k]];
-  const pp_idx n = s->n;
-  const int dim = s->dim;
-  const double kap = s->kappa, alp = s->alpha;
-#pragma omp parallel for default(none) shared(s, b, p, n, dim, kap, alp) schedule(static)
-  for (pp_idx i = 0; i < n; ++i) { /* m_i with the weights; a_i, b_i follow (as in create) */
-    double m = 0;
-    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
-      double x2 = 1.0 / inv_x2(s, k);
-      m += (double)s->wo[k] * p->vol[b->j[k]] * x2;
-    }
-    s->m[i] = m;
-    const double inv = m > 0 ? 1.0 / m : 0.0, f = s->kfac ? s->kfac[i] : 1.0;
-    s->a[i] = f * (dim * kap - alp / dim) * inv;
-    s->bcoef[i] = f * alp * inv;
-    s->dsdt[i] = s->a[i];
-    s->c[i] = dim * s->q[i] * inv;
-  }
+  family_coefficients(s); /* m_i with the weights */
   return 0;
 fail:
   free(s->wo), free(s->wr);
