@@ -280,14 +280,14 @@ static void flow_block(int dim, int side, int floor_rows) {
   for (pp_idx i = 0; i < p->n; ++i)
     if (p->x[up][i] < zfloor) p->flags[i] &= (uint8_t)~PP_PT_POROUS;
   double *w = malloc((size_t)b->nbonds * sizeof *w);
-  pp_surface_stats st;
-  CHECK(pp_surface_flow_weights(p, b, w, &st) == 0, "%s: weights", what);
+  pp_surface_stats st = {0, 0, -1, 1, 1};
   pp_flow_params par;
   memset(&par, 0, sizeof par);
   par.ret = (pp_retention){.n = 2, .m = 0.5, .air_entry = 1e9, .residual = 0, .maximum = 1};
   par.conductivity = 1e-7, par.water_density = 1000, par.gravity = 9.81;
   pp_flow *f0 = NULL, *f1 = NULL;
   CHECK(pp_flow_create(p, b, &par, 0, &f0) == 0 && pp_flow_create(p, b, &par, 0, &f1) == 0, "flow");
+  CHECK(f0 && pp_surface_flow_weights(p, b, f0->mf, w, &st) == 0, "%s: weights", what);
   CHECK(f1 && pp_flow_set_weights(f1, w) == 0, "%s: set weights", what);
   if (!f0 || !f1) goto done;
   double mfb = 0; /* the bulk m_f: the largest */

@@ -64,9 +64,10 @@ int pp_surface_weights(const pp_points *p, const pp_bonds *b, double *w, pp_surf
  * exactly, (d / m_f,bulk) Σ_j c_ij V_j ξ⊗ξ / x = I, at every face point as in the interior,
  * and the conductance stays symmetric (water is conserved).  Bonds to non-porous partners get
  * 0; full families exactly 1.
+ * @param[in] mf  the flow's m_f,i per point (fluid.h's pp_flow.mf), which the factors scale by
  * @return 0, PP_ERR_NOMEM
  */
-int pp_surface_flow_weights(const pp_points *p, const pp_bonds *b, double *w,
+int pp_surface_flow_weights(const pp_points *p, const pp_bonds *b, const double *mf, double *w,
                             pp_surface_stats *st);
 
 #ifdef __cplusplus

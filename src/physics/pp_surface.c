@@ -329,7 +329,7 @@ int pp_surface_weights(const pp_points *p, const pp_bonds *b, double *w, pp_surf
   return 0;
 }
 
-int pp_surface_flow_weights(const pp_points *p, const pp_bonds *b, double *w,
+int pp_surface_flow_weights(const pp_points *p, const pp_bonds *b, const double *mf, double *w,
                             pp_surface_stats *st) {
   family F;
   family_init(&F, p, b, 2);
@@ -341,16 +341,12 @@ int pp_surface_flow_weights(const pp_points *p, const pp_bonds *b, double *w,
   /* f = c m_f,i / m_f,bulk, so that d f_ij / m_f,i = d c_ij / m_f,bulk; 1 where c is 1 and the
    * family is full (the interior keeps its conductances bitwise) */
   const pp_idx n = p->n;
-#pragma omp parallel for default(none) shared(p, b, n, w, mb, F) schedule(static)
+#pragma omp parallel for default(none) shared(p, b, n, mf, w, mb, F) schedule(static)
   for (pp_idx i = 0; i < n; ++i) {
-    double mf = 0;
     int all1 = 1;
-    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) {
-      if (!counts(&F, i, b->j[k])) continue;
-      mf += pp_bond_len(b, k) * p->vol[b->j[k]] * pp_bond_vfrac(b, k);
-      all1 &= w[k] == 1.0;
-    }
-    const double r = mf * F.inv_vol * F.inv_delta / mb;
+    for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k)
+      if (counts(&F, i, b->j[k])) all1 &= w[k] == 1.0;
+    const double r = mf[i] * F.inv_vol * F.inv_delta / mb;
     if (all1 && fabs(r - 1) <= SAME_MOMENTS) continue;
     for (int64_t k = b->ptr[i]; k < b->ptr[i + 1]; ++k) w[k] *= r;
   }

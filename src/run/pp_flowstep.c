@@ -133,7 +133,7 @@ static double pressure_bound(const pp_scene *s, double kappa, double Kw, double 
 static int flow_weights(pp_flow *flow) {
   double *w = NULL;
   PP_CALL(pp_alloc((size_t)flow->b->nbonds + 1, sizeof(double), (void **)&w, "flow weights"));
-  int rc = pp_surface_flow_weights(flow->p, flow->b, w, NULL);
+  int rc = pp_surface_flow_weights(flow->p, flow->b, flow->mf, w, NULL);
   if (rc == 0) rc = pp_flow_set_weights(flow, w);
   free(w);
   return rc;
