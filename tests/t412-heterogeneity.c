@@ -179,25 +179,6 @@ static long drying(const char *exe, const char *dir, const char *extra) {
   return v;
 }
 
-/* history.csv without its wall_s column (the 10th) */
-static char *history(const char *dir) {
-  char path[1200];
-  snprintf(path, sizeof path, "%s/history.csv", dir);
-  char *b = slurp(path, NULL);
-  if (!b) return NULL;
-  char *out = malloc(strlen(b) + 1), *o = out;
-  int col = 0;
-  for (const char *q = b; *q; ++q) {
-    if (*q == '\n') col = -1;
-    else if (*q == ',') ++col;
-    if (col != 9) *o++ = *q;
-    if (col == -1) col = 0;
-  }
-  *o = '\0';
-  free(b);
-  return out;
-}
-
 static void restart(const char *exe, const char *root) {
   const char *sets = "--set discretization.spacing=3mm --set time.step=10s --set physics.flow=false "
                      "--set output.pictures=false --set 'output.times=[3000s]' "
@@ -217,7 +198,7 @@ static void restart(const char *exe, const char *root) {
            exe, b, sets, b);
   ok &= system(cmd) == 0;
   CHECK(ok, "a run of the restart check failed (see %s.log, %s.log)", a, b);
-  char *ha = history(a), *hb = history(b);
+  char *ha = history_without_clock(a), *hb = history_without_clock(b);
   CHECK(ha && hb && strcmp(ha, hb) == 0, "the restarted history differs from the whole run's");
   free(ha), free(hb);
   char fa[1300], fb[1300];

@@ -94,25 +94,6 @@ static int lines_of(const char *path) {
   return n;
 }
 
-/* history.csv without its wall_s column (the 10th: the clock). */
-static char *history_without_clock(const char *dir) {
-  char path[512];
-  snprintf(path, sizeof path, "%s/history.csv", dir);
-  size_t n = 0;
-  char *b = slurp(path, &n);
-  if (!b) return NULL;
-  char *out = malloc(n + 1), *o = out;
-  int col = 0;
-  for (const char *q = b; *q; ++q) {
-    if (*q == '\n') col = -1;
-    else if (*q == ',') ++col;
-    if (col != 9) *o++ = *q; /* column 9 runs from its leading comma to the next one */
-    if (col == -1) col = 0;
-  }
-  *o = '\0';
-  free(b);
-  return out;
-}
 
 static int same_file(const char *a, const char *b) {
   size_t na = 0, nb = 0;

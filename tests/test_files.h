@@ -24,6 +24,27 @@ static inline char *slurp(const char *path, size_t *len) {
   return b;
 }
 
+/** DIR/history.csv without its wall_s column (the 10th: the clock), to compare runs byte for
+ *  byte (free it), or NULL. */
+static inline char *history_without_clock(const char *dir) {
+  char path[1200];
+  snprintf(path, sizeof path, "%s/history.csv", dir);
+  size_t n = 0;
+  char *b = slurp(path, &n);
+  if (!b) return NULL;
+  char *out = malloc(n + 1), *o = out;
+  int col = 0;
+  for (const char *q = b; *q; ++q) {
+    if (*q == '\n') col = -1;
+    else if (*q == ',') ++col;
+    if (col != 9) *o++ = *q; /* column 9 runs from its leading comma to the next one */
+    if (col == -1) col = 0;
+  }
+  *o = '\0';
+  free(b);
+  return out;
+}
+
 /** The number after "key": in summary.json text (NULL json allowed), NAN when missing. */
 static inline double json_num(const char *json, const char *key) {
   char pat[128];
